@@ -1,0 +1,29 @@
+# Two commands for a newcomer: `make demo` and `make test`. Both set up .venv from the package index.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+OUT ?= out/demo
+
+.PHONY: demo test lint bench clean
+
+$(BIN)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[viz,dev]'
+	touch $@
+
+demo: $(BIN)/.installed
+	$(BIN)/walkopt demo --out $(OUT)
+
+lint: $(BIN)/.installed
+	$(BIN)/ruff check walkopt tests examples
+	$(BIN)/ruff format --check walkopt tests examples
+
+test: lint
+	$(BIN)/pytest -q
+
+bench: $(BIN)/.installed
+	$(BIN)/walkopt bench
+
+clean:
+	rm -rf $(VENV) out .pytest_cache
