@@ -1,0 +1,15 @@
+"""Constraint sets, one per file. A user's constraint is one more :class:`ConstraintSet`."""
+
+from walkopt.constraints.base import Constraint, ConstraintSet, constraint_set
+from walkopt.constraints.cop import CoPConstraint
+from walkopt.constraints.relative_placement import RelativePlacement
+from walkopt.constraints.swing_speed import SwingSpeed
+
+__all__ = [
+    "CoPConstraint",
+    "Constraint",
+    "ConstraintSet",
+    "RelativePlacement",
+    "SwingSpeed",
+    "constraint_set",
+]
