@@ -112,7 +112,7 @@ class GaitParams:
     double_support: float = 0.1
     initial_double_support: float = 0.8
     final_double_support: float = 1.6
-    steps: int = 12
+    steps: int = 10
     step_length: float = 0.10
     step_width: float = 0.20
     path: str = "straight"

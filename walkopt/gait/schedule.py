@@ -57,6 +57,14 @@ class Schedule:
     N: int
     m: int
 
+    def _swing_time(self, k: int, j: int) -> float:
+        """Time [s] the foot of footstep j has left to reach it at sample k: from now, or from its
+        lift-off if later. Steps in place past the stop get a full swing (they never happen)."""
+        t = self.timing
+        if j >= t.n_footsteps:
+            return t.n_single * t.T
+        return (t.touchdown(j) - max(k, t.liftoff(j))) * t.T
+
     def parameters(self, k: int, state: CoMState, feet: FeetState) -> dict[str, np.ndarray]:
         """Values of every QP input at sample ``k`` (shapes of ``ParameterSymbols.shapes``)."""
         t, ref, N, m = self.timing, self.reference, self.N, self.m
@@ -87,12 +95,7 @@ class Schedule:
                 bounds[i] += self.sole.double_support_extension(_rot(theta[i]).T @ (pb - pa))
 
         future = [ref.get(c + 1 + l) for l in range(m)]
-        swing_time = np.array(
-            [
-                (t.touchdown(c + 1 + l) - max(k, t.liftoff(c + 1 + l))) * t.T
-                for l in range(m)
-            ]
-        )
+        swing_time = np.array([self._swing_time(k, c + 1 + l) for l in range(m)])
         return {
             "x_hat": state.x,
             "y_hat": state.y,

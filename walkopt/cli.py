@@ -1,0 +1,146 @@
+"""Command line: ``walkopt simulate | push-tolerance | demo``. Errors are one line, exit status 2."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+from walkopt.config import Params, load_params
+from walkopt.exceptions import ConfigError, WalkoptError
+from walkopt.io import write_json
+from walkopt.scenarios import SCENARIOS, with_mode
+
+DIRECTIONS = {"lateral": 90.0, "diagonal": 135.0}
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, no usage block
+        self.exit(2, f"walkopt: error: {message}\n")
+
+
+def _progress(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def _params(args: argparse.Namespace) -> Params:
+    return load_params(args.config, args.set)
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from walkopt.runner import run_scenario, write_run
+
+    params = _params(args)
+    if args.push_dv is not None and args.push_mass_ratio is not None:
+        raise ConfigError("--push-dv/--push-mass-ratio", "both", "only one of them")
+    if args.push_dv is not None:
+        params = params.with_overrides({"push.dv": args.push_dv, "push.mass_ratio": 0.0})
+    if args.push_mass_ratio is not None:
+        params = params.with_overrides({"push.mass_ratio": args.push_mass_ratio})
+    result = run_scenario(params, args.scenario, args.footsteps)
+    s = result.summary
+    print(
+        f"{args.scenario} ({result.params.footsteps.mode}): "
+        + (f"fell ({s['fall_reason']}) at {s['fall_time_s']:.2f} s" if s["fell"] else "walked")
+        + f", max footstep deviation {s['max_footstep_deviation_m'] * 1000:.1f} mm, "
+        f"median solve {s['solve_time_median_s'] * 1e6:.0f} us over {s['ticks']} ticks"
+    )
+    if args.out:
+        for p in write_run(result, Path(args.out)):
+            print(f"wrote {p}")
+    if args.json:
+        print(f"wrote {write_json(s, Path(args.json))}")
+    return 0
+
+
+def cmd_push_tolerance(args: argparse.Namespace) -> int:
+    from walkopt.robustness import push_tolerance
+
+    params = _params(args)
+    direction = DIRECTIONS[args.direction]
+    out: dict = {"direction": args.direction, "direction_deg": direction}
+    for mode in ("fixed", "adaptive"):
+        _progress(f"push tolerance, {mode} footsteps:")
+        tol = push_tolerance(with_mode(params, mode), direction, args.time, progress=_progress)
+        out[f"{mode}_max_dv_mps"] = tol.max_dv_mps
+        out[f"{mode}_mass_ratio"] = tol.mass_ratio
+        out[f"{mode}_fall_reason_above"] = tol.first_fall_reason
+    out["ratio"] = (
+        out["adaptive_max_dv_mps"] / out["fixed_max_dv_mps"] if out["fixed_max_dv_mps"] else None
+    )
+    out["push_time_s"] = params.push.time if args.time is None else args.time
+    out["parameters"] = params.to_dict()
+    print(
+        f"{args.direction}: fixed {out['fixed_max_dv_mps']:.3f} m/s "
+        f"(r = {out['fixed_mass_ratio']:.3f}), adaptive {out['adaptive_max_dv_mps']:.3f} m/s "
+        f"(r = {out['adaptive_mass_ratio']:.3f}), ratio "
+        + (f"{out['ratio']:.2f}" if out["ratio"] else "-")
+    )
+    if args.json:
+        print(f"wrote {write_json(out, Path(args.json))}")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from walkopt.runner import run_demo
+
+    params = _params(args)
+    out = Path(args.out)
+    written = run_demo(params, out, _progress)
+    print(f"\nsummary ({out / 'summary.md'}):\n")
+    print((out / "summary.md").read_text())
+    for name, paths in written.items():
+        for p in paths:
+            print(f"{name:28s} {p}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="walkopt", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def common(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--config", help="TOML file of parameters (partial is fine)")
+        p.add_argument(
+            "--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override"
+        )
+
+    p = sub.add_parser("simulate", help="run one scenario in closed loop")
+    p.add_argument("--scenario", default="walk", help=" | ".join(SCENARIOS))
+    p.add_argument("--footsteps", choices=["adaptive", "fixed"], default=None)
+    p.add_argument("--push-dv", type=float, default=None, help="push magnitude [m/s]")
+    p.add_argument("--push-mass-ratio", type=float, default=None, help="ball mass / robot mass")
+    p.add_argument("--out", help="folder for plots and CSV files")
+    p.add_argument("--json", help="write the summary here")
+    common(p)
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("push-tolerance", help="bisect the largest recoverable push, both schemes")
+    p.add_argument("--direction", choices=list(DIRECTIONS), default="lateral")
+    p.add_argument("--time", type=float, default=None, help="push time [s] (default push.time)")
+    p.add_argument("--json", help="write the result here")
+    common(p)
+    p.set_defaults(func=cmd_push_tolerance)
+
+    p = sub.add_parser("demo", help="the paper's three scenarios, both schemes, with figures")
+    p.add_argument("--out", default="out/demo")
+    common(p)
+    p.set_defaults(func=cmd_demo)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``walkopt`` console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except WalkoptError as e:
+        print(f"walkopt: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+
+__all__ = ["main", "replace"]
