@@ -270,6 +270,10 @@ class Params:
             raise ConfigError(
                 "simulation.fine_step", self.simulation.fine_step, f"a divisor of T = {T}"
             )
+        # The reference steps must be executable (relative box, swing speed (30)).
+        from walkopt.gait.planner import plan_reference_steps
+
+        plan_reference_steps(self.gait, self.footsteps, self.robot)
 
     def with_overrides(self, overrides: dict[str, Any]) -> Params:
         """Return a copy with ``{"section.key": value}`` applied (validated)."""

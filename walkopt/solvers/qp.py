@@ -22,10 +22,16 @@ _OPTIONS: dict[str, dict] = {
     "osqp": {
         "osqp": {
             "verbose": False,
-            "eps_abs": 1e-10,
-            "eps_rel": 1e-10,
-            "max_iter": 200000,
+            # gamma = 1e6 beside unit jerk weights makes the QP badly scaled for ADMM: without
+            # these, OSQP stops about 7e-5 away from the active-set solvers' answer.
+            "eps_abs": 1e-12,
+            "eps_rel": 1e-12,
+            "max_iter": 400000,
             "polish": True,
+            "polish_refine_iter": 20,
+            "delta": 1e-10,
+            "scaling": 25,
+            "adaptive_rho_interval": 25,
         },
         "warm_start_primal": False,
     },
