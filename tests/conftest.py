@@ -11,7 +11,7 @@ from walkopt.runner import run_scenario
 from walkopt.simulation.closed_loop import SimulationResult
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def cached_run(scenario: str, mode: str) -> SimulationResult:
     return run_scenario(Params(), scenario, mode)
 

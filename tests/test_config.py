@@ -14,7 +14,9 @@ def test_toml_defaults_equal_dataclass_defaults():
 
 
 def test_override_and_types():
-    p = load_params(overrides=["gait.horizon=16", "footsteps.mode=fixed", "robot.max_swing_speed=[0.5, 0.2]"])
+    p = load_params(
+        overrides=["gait.horizon=16", "footsteps.mode=fixed", "robot.max_swing_speed=[0.5, 0.2]"]
+    )
     assert p.gait.horizon == 16 and p.footsteps.mode == "fixed"
     assert p.robot.max_swing_speed == (0.5, 0.2)
 

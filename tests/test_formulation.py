@@ -42,7 +42,10 @@ def test_hessian_is_20_with_actual_footsteps():
     U = values["support_weights"]
     Qp = np.block(
         [
-            [np.eye(N) + w.velocity * P.Pvu.T @ P.Pvu + w.com * P.Ppu.T @ P.Ppu, -w.com * P.Ppu.T @ U],
+            [
+                np.eye(N) + w.velocity * P.Pvu.T @ P.Pvu + w.com * P.Ppu.T @ P.Ppu,
+                -w.com * P.Ppu.T @ U,
+            ],
             [-w.com * U.T @ P.Ppu, w.com * U.T @ U + w.footstep * np.eye(m)],
         ]
     )
@@ -59,7 +62,9 @@ def test_gradient_is_25(params):
     x = v["x_hat"]
     gx = w.velocity * P.Pvu.T @ P.Pvs @ x + w.com * P.Ppu.T @ (P.Pps @ x - xref)
     gf = -w.footstep * v["footstep_ref"][:, 0]
-    np.testing.assert_allclose(qp["g"].ravel()[: N + 2], np.concatenate([gx, gf]), rtol=1e-10, atol=1e-8)
+    np.testing.assert_allclose(
+        qp["g"].ravel()[: N + 2], np.concatenate([gx, gf]), rtol=1e-10, atol=1e-8
+    )
 
 
 def test_fixed_scheme_has_no_footstep_variables():

@@ -41,7 +41,9 @@ def test_uc_and_u_at_every_phase_of_a_cycle(params):
             u = np.zeros(mpc.formulation.m)
             if j > c:
                 u[j - c - 1] = 1.0
-            np.testing.assert_array_equal(v["support_offset"][i - 1], uc, err_msg=f"U^c o={o} i={i}")
+            np.testing.assert_array_equal(
+                v["support_offset"][i - 1], uc, err_msg=f"U^c o={o} i={i}"
+            )
             np.testing.assert_array_equal(v["support_weights"][i - 1], u, err_msg=f"U o={o} i={i}")
 
 

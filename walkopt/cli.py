@@ -34,6 +34,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     params = _params(args)
     if args.push_dv is not None and args.push_mass_ratio is not None:
         raise ConfigError("--push-dv/--push-mass-ratio", "both", "only one of them")
+    if args.scenario == "walk" and (args.push_dv is not None or args.push_mass_ratio is not None):
+        raise ConfigError(
+            "--scenario", "walk", "lateral-push | diagonal-push with --push-dv/--push-mass-ratio"
+        )
     if args.push_dv is not None:
         params = params.with_overrides({"push.dv": args.push_dv, "push.mass_ratio": 0.0})
     if args.push_mass_ratio is not None:

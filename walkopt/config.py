@@ -48,7 +48,9 @@ def _samples(section: str, name: str, value: float, period: float) -> int:
     """Return ``value / period`` as an integer, or raise if it is not one (to 1e-9)."""
     n = round(value / period)
     if abs(n * period - value) > 1e-9 * max(1.0, value):
-        raise ConfigError(f"{section}.{name}", value, f"a multiple of gait.sampling_period = {period}")
+        raise ConfigError(
+            f"{section}.{name}", value, f"a multiple of gait.sampling_period = {period}"
+        )
     return n
 
 
@@ -142,7 +144,9 @@ class GaitParams:
         _choice("gait", "path", self.path, ("straight", "side", "arc"))
         if not (math.isfinite(self.turn_radius) and abs(self.turn_radius) > self.step_width / 2):
             raise ConfigError(
-                "gait.turn_radius", self.turn_radius, f"|radius| > step_width / 2 = {self.step_width / 2}"
+                "gait.turn_radius",
+                self.turn_radius,
+                f"|radius| > step_width / 2 = {self.step_width / 2}",
             )
 
     def samples(self, name: str) -> int:
@@ -190,7 +194,9 @@ class FootstepParams:
         _interval("footsteps", "relative_x", self.relative_x)
         _interval("footsteps", "relative_y", self.relative_y)
         if self.relative_y[0] < 0:
-            raise ConfigError("footsteps.relative_y", list(self.relative_y), "[low, high] with low >= 0")
+            raise ConfigError(
+                "footsteps.relative_y", list(self.relative_y), "[low, high] with low >= 0"
+            )
 
 
 @dataclass(frozen=True)
@@ -248,7 +254,9 @@ class SimulationParams:
         for n in ("fine_step", "fall_distance", "return_tolerance"):
             _positive("simulation", n, getattr(self, n))
         if not isinstance(self.return_after_steps, int) or self.return_after_steps < 1:
-            raise ConfigError("simulation.return_after_steps", self.return_after_steps, "an integer >= 1")
+            raise ConfigError(
+                "simulation.return_after_steps", self.return_after_steps, "an integer >= 1"
+            )
 
 
 @dataclass(frozen=True)
@@ -323,7 +331,7 @@ def _coerce(name: str, value: Any, default: Any) -> Any:
         if not isinstance(value, (list, tuple)):
             raise ConfigError(name, value, "a list")
         return tuple(tuple(v) if isinstance(v, list) else _coerce(name, v, 0.0) for v in value)
-    if isinstance(default, bool) or isinstance(default, str):
+    if isinstance(default, (bool, str)):
         if not isinstance(value, type(default)):
             raise ConfigError(name, value, f"a {type(default).__name__}")
         return value

@@ -42,9 +42,9 @@ def run_scenario(
 
 
 def _mass_ratio(result: SimulationResult) -> float | None:
-    from walkopt.simulation.push import mass_ratio_of_dv
+    from walkopt.simulation.push import ball_speed, mass_ratio_of_dv
 
-    if result.push is None:
+    if result.push is None or result.push.magnitude >= ball_speed(result.params.robot.gravity):
         return None
     return mass_ratio_of_dv(result.push.magnitude, result.params.robot.gravity)
 

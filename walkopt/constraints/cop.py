@@ -13,8 +13,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import casadi as ca
-
 from walkopt.constraints.base import Constraint, ConstraintSet
 from walkopt.formulation.horizon import Horizon
 from walkopt.geometry.sole import Sole

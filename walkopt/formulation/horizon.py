@@ -119,9 +119,7 @@ class Horizon:
     decision: ca.SX
 
     @staticmethod
-    def build(
-        pred: Predictions, T: float, m: int, V: int, footsteps_free: bool
-    ) -> Horizon:
+    def build(pred: Predictions, T: float, m: int, V: int, footsteps_free: bool) -> Horizon:
         """Symbols for one horizon: u = (X⃛, X^f, Y⃛, Y^f) as in (16), or (X⃛, Y⃛) when fixed."""
         N = pred.Ppu.shape[0]
         p = ParameterSymbols.create(N, m, V)

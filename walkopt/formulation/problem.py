@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 
 from walkopt.config import Params
-from walkopt.constraints import CoPConstraint, ConstraintSet, RelativePlacement, SwingSpeed
+from walkopt.constraints import ConstraintSet, CoPConstraint, RelativePlacement, SwingSpeed
 from walkopt.costs import (
     CoMReferenceCost,
     CoMVelocityCost,
@@ -155,7 +155,6 @@ class Formulation:
     def parameter_names(self) -> list[str]:
         """Inputs of :attr:`qp`, in order."""
         return list(ParameterSymbols.shapes(self.N, self.m, len(self.sole.offsets)))
-
 
 
 def _check_linear(name: str, e: ca.SX, lo: ca.SX, up: ca.SX, u: ca.SX) -> None:

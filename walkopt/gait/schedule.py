@@ -70,7 +70,9 @@ class Schedule:
         t, ref, N, m = self.timing, self.reference, self.N, self.m
         c = len(feet.positions) - 1
         if c != t.known(k):
-            raise ValueError(f"feet: {c + 1} footsteps landed, the gait has {t.known(k) + 1} at k={k}")
+            raise ValueError(
+                f"feet: {c + 1} footsteps landed, the gait has {t.known(k) + 1} at k={k}"
+            )
 
         def theta_of(j: int) -> float:
             return float(feet.theta[j]) if j <= c else ref.get(j)[1]

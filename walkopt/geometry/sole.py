@@ -54,9 +54,10 @@ class Sole:
         lengths = np.linalg.norm(edges, axis=1)
         if np.any(lengths < 1e-9):
             raise ConfigError(name, v.tolist(), "distinct consecutive vertices")
-        cross = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(
-            edges, -1, axis=0
-        )[:, 0]
+        cross = (
+            edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1]
+            - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
+        )
         if np.all(cross < -1e-12):
             raise ConfigError(name, v.tolist(), "counter-clockwise vertices (these are clockwise)")
         if not np.all(cross > 1e-12):

@@ -36,7 +36,8 @@ class SimulationResult:
         statuses: (K,) solver status per tick.
         planned_next: (K, 2) the next footstep as planned at each tick [m].
         footsteps: (n, 2) footsteps that landed F_0 … [m]; theta (n,), touchdown_times (n,) [s].
-        fine_times: (F,) fine grid [s]; fine_com (F, 3, 2); fine_cop (F, 2); fine_swing (F, 2).
+        fine_times: (F,) fine grid [s]; fine_com (F, 3, 2); fine_cop (F, 2); fine_swing (F, 2),
+            the foot that lands next, and fine_swing_step (F,), the footstep it goes to.
         failure: (time [s], status) of the first solver failure, or None.
         diverged: time [s] at which the CoM went farther than ``fall_distance`` from the feet.
         reference: the planned reference footsteps (positions (n_ref, 2), theta (n_ref,)).
@@ -57,6 +58,7 @@ class SimulationResult:
     fine_com: np.ndarray
     fine_cop: np.ndarray
     fine_swing: np.ndarray
+    fine_swing_step: np.ndarray
     reference_positions: np.ndarray
     reference_theta: np.ndarray
     failure: tuple[float, str] | None = None
@@ -90,7 +92,7 @@ def simulate(
     swing = feet.swing_position.copy()
     x = com.as_matrix()
     states, jerks, solve_times, statuses, planned = [x.copy()], [], [], [], []
-    fine_t, fine_x, fine_swing = [], [], []
+    fine_t, fine_x, fine_swing, fine_step = [], [], [], []
     failure, diverged = None, None
     fall_distance = params.simulation.fall_distance
 
@@ -127,6 +129,7 @@ def simulate(
             fine_t.append(k * T + tau)
             fraction = 0.0 if k < liftoff else min(1.0, tau / ((touchdown - k) * T))
             fine_swing.append(swing + (target - swing) * fraction)
+            fine_step.append(c + 1)
         if pushed_now:
             x = model.step(x, jerk, tau_push)
             x[1] += push.dv
@@ -163,6 +166,7 @@ def simulate(
         fine_com=np.array(fine_x),
         fine_cop=np.array([model.cop(s) for s in fine_x]),
         fine_swing=np.array(fine_swing),
+        fine_swing_step=np.array(fine_step),
         reference_positions=mpc.reference.positions[: mpc.reference.n_walk],
         reference_theta=mpc.reference.theta[: mpc.reference.n_walk],
         failure=failure,

@@ -76,7 +76,9 @@ def sole_distances(result: SimulationResult) -> np.ndarray:
         support = (timing.support(s) if on_sample else timing.interval_support(s)).footsteps
         support = tuple(j for j in support if j < len(result.footsteps))
         if support not in cache:
-            verts = np.vstack([sole.world_vertices(result.footsteps[j], result.theta[j]) for j in support])
+            verts = np.vstack(
+                [sole.world_vertices(result.footsteps[j], result.theta[j]) for j in support]
+            )
             cache[support] = convex_hull(verts)
         out[i] = signed_distance(result.fine_cop[i], cache[support])
     return out
@@ -93,7 +95,9 @@ def inward_deviations(result: SimulationResult) -> np.ndarray:
     n = len(result.footsteps)
     out = np.zeros(n)
     for j in range(n):
-        d = _rot(result.reference_theta[j]).T @ (result.footsteps[j] - result.reference_positions[j])
+        d = _rot(result.reference_theta[j]).T @ (
+            result.footsteps[j] - result.reference_positions[j]
+        )
         side = 1.0 if j % 2 else -1.0
         out[j] = -side * d[1]
     return out

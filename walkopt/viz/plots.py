@@ -125,7 +125,11 @@ def plot_time_series(result: SimulationResult, path: Path, title: str = "") -> P
     fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
     for a, (ax, name) in enumerate(zip(axes, "xy", strict=True)):
         ax.fill_between(
-            result.fine_times, bounds[:, a, 0], bounds[:, a, 1], color="tab:blue", alpha=0.15,
+            result.fine_times,
+            bounds[:, a, 0],
+            bounds[:, a, 1],
+            color="tab:blue",
+            alpha=0.15,
             label="support (true sole / hull)",
         )
         ax.plot(result.fine_times, result.fine_com[:, 0, a], color="tab:red", label="CoM")
@@ -149,7 +153,11 @@ def plot_comparison(results: dict[str, SimulationResult], path: Path, title: str
     axes = np.atleast_1d(axes)
     for ax, (name, r) in zip(axes, results.items(), strict=True):
         fell = r.summary.get("fell")
-        status = "" if fell is None else (f" — fell ({r.summary['fall_reason']})" if fell else " — recovered")
+        status = (
+            ""
+            if fell is None
+            else (f" — fell ({r.summary['fall_reason']})" if fell else " — recovered")
+        )
         draw_top_view(ax, r, f"{name}{status}")
     axes[0].legend(loc="upper left", fontsize=7, ncol=4)
     fig.suptitle(title)

@@ -1,0 +1,56 @@
+"""User-defined constraint sets change the plan as written, and flow into the QP Function."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from walkopt.config import Params
+from walkopt.constraints import Constraint, ConstraintSet, constraint_set
+from walkopt.simulation.closed_loop import simulate
+from walkopt.simulation.metrics import summarize
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+class RightFootLine(ConstraintSet):
+    """Next footstep above the line y = -0.08 m."""
+
+    name = "right_foot_line"
+
+    def constraint(self, h):
+        return Constraint(h.footsteps[0, 1], ca.SX(-0.08), ca.SX(ca.inf))
+
+
+def test_half_plane_moves_the_right_steps():
+    base, lined = simulate(Params()), simulate(Params(), extra_constraints=[RightFootLine()])
+    assert base.footsteps[2::2, 1].min() < -0.099
+    np.testing.assert_array_less(-0.08 - 1e-9, lined.footsteps[2:, 1])
+    assert not summarize(lined)["fell"]
+    np.testing.assert_allclose(lined.footsteps[3::2, 1], base.footsteps[3::2, 1], atol=2e-3)
+
+
+def test_com_corridor_narrows_the_sway():
+    corridor = constraint_set("com_corridor", lambda h: (h.com[:, 1], -0.04, 0.04))
+    base, narrow = simulate(Params()), simulate(Params(), extra_constraints=[corridor])
+    assert np.abs(base.states[:, 0, 1]).max() > 0.05
+    assert np.abs(narrow.states[:, 0, 1]).max() <= 0.04 + 1e-7  # at the samples
+
+
+def test_infeasible_user_constraint_is_a_reported_failure():
+    impossible = constraint_set("impossible", lambda h: (h.com[:, 0], 5.0, 6.0))
+    r = simulate(Params(), extra_constraints=[impossible])
+    s = summarize(r)
+    assert s["fell"] and s["fall_reason"] == "solver_failure"
+    assert r.failure is not None and r.ticks == 0
+
+
+def test_example_script_runs(tmp_path):
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / "user_constraint.py"), "--out", str(tmp_path)],
+        capture_output=True, text=True, timeout=300, check=True,
+    )  # fmt: skip
+    assert "right foot at y >= -0.08 m   right-foot y min -0.0800" in out.stdout
+    assert (tmp_path / "user_constraints.png").stat().st_size > 10_000
