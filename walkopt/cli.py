@@ -1,4 +1,4 @@
-"""Command line: ``walkopt simulate | push-tolerance | demo``. Errors are one line, exit status 2."""
+"""Command line: ``walkopt simulate | push-tolerance | bench | demo``. Errors are one line, exit status 2."""
 
 from __future__ import annotations
 
@@ -100,6 +100,17 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    from walkopt.bench import bench_table, run_bench
+
+    _progress("timing every QP backend on the closed-loop QPs of the three scenarios:")
+    result = run_bench(_params(args), args.repeats, _progress)
+    print(bench_table(result))
+    if args.json:
+        print(f"wrote {write_json(result, Path(args.json))}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="walkopt", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -126,6 +137,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", help="write the result here")
     common(p)
     p.set_defaults(func=cmd_push_tolerance)
+
+    p = sub.add_parser("bench", help="time every QP backend on the same closed-loop QPs")
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--json", help="write the result here")
+    common(p)
+    p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("demo", help="the paper's three scenarios, both schemes, with figures")
     p.add_argument("--out", default="out/demo")

@@ -47,6 +47,7 @@ class WalkingMPC:
         self.solver = QPSolver(
             solver or self.params.solver.name, f.qp.sparsity_out("H"), f.qp.sparsity_out("A")
         )
+        self.last_qp: dict[str, ca.DM] | None = None
 
     @property
     def footsteps_free(self) -> bool:
@@ -61,6 +62,7 @@ class WalkingMPC:
         start = time.perf_counter()
         values = self.schedule.parameters(k, state, feet)
         qp = self.formulation.qp(**values)
+        self.last_qp = qp  # kept for benchmarks and QP export; no copy made
         result = self.solver.solve(qp["H"], qp["g"], qp["A"], qp["lba"], qp["uba"])
         x = np.nan_to_num(result.x) if not result.success else result.x
         out = self.formulation.predict(u=x, **values)

@@ -76,11 +76,13 @@ def simulate(
     extra_constraints: Sequence[ConstraintSet] = (),
     mpc: WalkingMPC | None = None,
     solver: str | None = None,
+    qp_log: list | None = None,
 ) -> SimulationResult:
     """Run the whole walk of ``params`` in closed loop, with an optional push.
 
     Stops early at the first solver failure or when the CoM is farther than
     ``simulation.fall_distance`` from every support foot; both are recorded, not raised.
+    ``qp_log``, if given, receives each tick's QP data (H, g, A, lba, uba).
     """
     mpc = mpc or WalkingMPC(params, extra_constraints, solver)
     timing, model = mpc.timing, LIPM(params.robot.com_height, params.robot.gravity)
@@ -99,6 +101,8 @@ def simulate(
     for k in range(timing.end_sample):
         feet = FeetState(np.array(positions), np.array(thetas), swing.copy())
         plan = mpc.solve(k, CoMState(x[:, 0], x[:, 1]), feet)
+        if qp_log is not None:
+            qp_log.append(mpc.last_qp)
         solve_times.append(plan.solve_time_s)
         statuses.append(plan.status)
         if not plan.success:

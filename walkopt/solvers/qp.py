@@ -37,7 +37,9 @@ _OPTIONS: dict[str, dict] = {
     },
     "daqp": {},
     "highs": {"highs": {"output_flag": False}},
-    "proxqp": {"proxqp": {"eps_abs": 1e-10, "max_iter": 100000}},
+    # 1e-10 is out of reach on a few pushed ticks (max_iter after ~1 s, already exact);
+    # 3e-10 solves all 333 QPs of the three scenarios within 5e-7 of qpOASES.
+    "proxqp": {"proxqp": {"eps_abs": 3e-10, "max_iter": 20000}},
 }
 
 
