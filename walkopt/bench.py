@@ -59,7 +59,9 @@ def run_bench(
             "failures": failures,
             "max_diff_to_qpoases": float(np.nanmax(np.abs(xs - reference))),
         }
-        progress(f"  {name:8s} median {rows[name]['median_us']:8.1f} us  p99 {rows[name]['p99_us']:8.1f} us")
+        progress(
+            f"  {name:8s} median {rows[name]['median_us']:8.1f} us  p99 {rows[name]['p99_us']:8.1f} us"
+        )
     fastest = min(r["median_us"] for r in rows.values())
     for r in rows.values():
         r["ratio_to_fastest"] = r["median_us"] / fastest
