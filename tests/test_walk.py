@@ -64,3 +64,15 @@ def test_arc_and_side_paths_walk():
         s = summarize(simulate(with_mode(p, "adaptive")))
         assert not s["fell"], (overrides, s["fall_detail"])
         assert s["cop_margin_violation_max_m"] <= 1e-6
+
+
+def test_octagon_sole_walks():
+    """Any convex sole: an octagon inside HRP-2's rectangle (4 two-sided rows per sample)."""
+    a, b, c = 0.1086, 0.069, 0.03
+    octagon = [[a, -b + c], [a, b - c], [a - c, b], [-a + c, b], [-a, b - c], [-a, -b + c],
+               [-a + c, -b], [a - c, -b]]  # fmt: skip
+    p = load_params(overrides=[f"robot.sole={octagon}"])
+    r = simulate(p)
+    s = summarize(r)
+    assert not s["fell"], s["fall_detail"]
+    assert s["cop_margin_violation_max_m"] <= 1e-6 and s["cop_sole_violation_max_m"] <= 0
