@@ -71,6 +71,7 @@ GAMMAS = ("1e4", "1e5", "3e5", "1e6", "1e7")
 SWING_SPEEDS = ("next", "all")
 COM_REFERENCES = ("reference", "actual")
 SWING_LIMITS = ("[0.43,0.14]", "[0.43,0.28]", "[0.86,0.28]")
+GAMMA_LABEL = "footstep weight gamma = weights.footstep (jerk weight = 1)"
 
 DEFAULTS = {
     "weights.footstep": "1e6",
@@ -507,11 +508,11 @@ def plot_push_time(rows: list[dict[str, Any]], gait: GaitParams, path: Path) -> 
     by_phase: dict[int | None, list[dict[str, Any]]] = {}
     for r in rows:
         by_phase.setdefault(single_support_at(gait, r["push_time_s"]), []).append(r)
-    for i, (q, phase_rows) in enumerate(by_phase.items()):
-        if q is not None:
-            a, b = single_support_window(gait, q)
-            label = f"SS{q} ({support_foot(q)} foot support)"
-            ax.axvspan(a, b, alpha=0.12, color=f"C{2 + i}", label=label)
+    for i, q in enumerate(q for q in by_phase if q is not None):
+        a, b = single_support_window(gait, q)
+        label = f"SS{q} ({support_foot(q)} foot support)"
+        ax.axvspan(a, b, alpha=0.12, color=f"C{2 + i}", label=label)
+    for i, phase_rows in enumerate(by_phase.values()):
         times = [r["push_time_s"] for r in phase_rows]
         for mode, marker, color in (("fixed", "o-", "C0"), ("adaptive", "s-", "C1")):
             dv = [r[mode].max_dv_mps for r in phase_rows]
@@ -538,7 +539,7 @@ def plot_gamma(study: dict[str, Any], path: Path) -> Path:
         ax1.semilogx(gammas, dv, "s-", color=f"C{i}", label=f"adaptive, {d:g} deg")
         fixed = study["fixed"][str(d)].max_dv_mps
         ax1.axhline(fixed, color=f"C{i}", ls="--", label=f"fixed, {d:g} deg")
-    ax1.set_xlabel("footstep weight gamma (weights.footstep) [-]")
+    ax1.set_xlabel(GAMMA_LABEL)
     ax1.set_ylabel("max recovered dv [m/s]")
     ax1.set_title(f"Push tolerance vs gamma (push at {PUSH_TIME} s)")
     ax1.grid(alpha=0.3)
@@ -548,7 +549,7 @@ def plot_gamma(study: dict[str, Any], path: Path) -> Path:
         ("mean_inward_deviation_m", "mean inward deviation"),
     ):
         ax2.loglog(gammas, [r["unperturbed"][key] for r in rows], "o-", label=label)
-    ax2.set_xlabel("footstep weight gamma (weights.footstep) [-]")
+    ax2.set_xlabel(GAMMA_LABEL)
     ax2.set_ylabel("unperturbed footstep deviation [m]")
     ax2.set_title("Unperturbed adaptive walk: footstep deviation")
     ax2.grid(alpha=0.3, which="both")

@@ -3,6 +3,11 @@
 A push scenario sets the direction; its magnitude is ``push.dv`` or ``push.mass_ratio`` from the
 configuration, or the scenario's default when both are zero. The push happens at ``push.time``, by
 default the middle of the second single support (the paper's).
+
+The default magnitudes (ball mass ratio 3.5 % lateral, 5 % lateral + backward) lie between the
+push tolerances of the fixed and the adaptive scheme measured with the default parameters
+(docs/reproduction.md), so that the figures show the difference between the schemes. The paper's
+7 % and 13 % are beyond what either scheme recovers in this LIPM closed loop; see the same page.
 """
 
 from __future__ import annotations
@@ -30,7 +35,7 @@ SCENARIOS = {
         "lateral-push", 90.0, 0.035, "push to the left, middle of the 2nd single support (Fig. 2)"
     ),
     "diagonal-push": Scenario(
-        "diagonal-push", 135.0, 0.035, "push to the left and backward (Fig. 3)"
+        "diagonal-push", 135.0, 0.05, "push to the left and backward (Fig. 3)"
     ),
 }
 
