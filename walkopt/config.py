@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -392,5 +392,4 @@ __all__ = [
     "Weights",
     "load_params",
     "parse_override",
-    "replace",
 ]

@@ -9,7 +9,6 @@ footstep variables of the MPC that no sample uses still have a feasible referenc
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,6 +16,7 @@ import numpy as np
 from walkopt.config import FootstepParams, GaitParams, RobotParams
 from walkopt.exceptions import ConfigError
 from walkopt.gait.timing import GaitTiming
+from walkopt.geometry.sole import rotation
 
 
 @dataclass(frozen=True)
@@ -40,11 +40,6 @@ class ReferenceSteps:
         if j >= len(self.theta):
             j = len(self.theta) - 2 + (j - len(self.theta)) % 2
         return self.positions[j], float(self.theta[j]), float(self.side[j])
-
-
-def _rot(theta: float) -> np.ndarray:
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, -s], [s, c]])
 
 
 def plan_reference_steps(
@@ -90,7 +85,7 @@ def _check_feasible(
     """Each reference step must satisfy the relative box and (30) with the full swing time."""
     reach = np.array(robot.max_swing_speed) * gait.single_support
     for j in range(2, ref.n_walk):
-        d = _rot(ref.theta[j - 1]).T @ (ref.positions[j] - ref.positions[j - 1])
+        d = rotation(ref.theta[j - 1]).T @ (ref.positions[j] - ref.positions[j - 1])
         lateral = ref.side[j] * d[1]
         ok_x = footsteps.relative_x[0] - 1e-9 <= d[0] <= footsteps.relative_x[1] + 1e-9
         ok_y = footsteps.relative_y[0] - 1e-9 <= lateral <= footsteps.relative_y[1] + 1e-9
@@ -101,7 +96,7 @@ def _check_feasible(
                 f"steps inside footsteps.relative_x = {list(footsteps.relative_x)} and "
                 f"relative_y = {list(footsteps.relative_y)} (step {j} is at {np.round(d, 4).tolist()})",
             )
-        travel = np.abs(_rot(ref.theta[j]).T @ (ref.positions[j] - ref.positions[j - 2]))
+        travel = np.abs(rotation(ref.theta[j]).T @ (ref.positions[j] - ref.positions[j - 2]))
         if np.any(travel > reach + 1e-9):
             raise ConfigError(
                 "gait.step_length",

@@ -7,14 +7,13 @@ This is where U^c x_c and U of (17)/(18) are made: each horizon sample's support
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from walkopt.gait.planner import ReferenceSteps
 from walkopt.gait.timing import GaitTiming
-from walkopt.geometry.sole import Sole
+from walkopt.geometry.sole import Sole, rotation
 from walkopt.model.dynamics import CoMState
 
 
@@ -31,11 +30,6 @@ class FeetState:
     positions: np.ndarray
     theta: np.ndarray
     swing_position: np.ndarray
-
-
-def _rot(theta: float) -> np.ndarray:
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, -s], [s, c]])
 
 
 @dataclass(frozen=True)
@@ -94,7 +88,7 @@ class Schedule:
                 a, b = support
                 pa = feet.positions[a] if a <= c else ref.get(a)[0]
                 pb = feet.positions[b] if b <= c else ref.get(b)[0]
-                bounds[i] += self.sole.double_support_extension(_rot(theta[i]).T @ (pb - pa))
+                bounds[i] += self.sole.double_support_extension(rotation(theta[i]).T @ (pb - pa))
 
         future = [ref.get(c + 1 + l) for l in range(m)]
         swing_time = np.array([self._swing_time(k, c + 1 + l) for l in range(m)])

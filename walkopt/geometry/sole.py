@@ -22,7 +22,8 @@ if TYPE_CHECKING:
     from walkopt.config import RobotParams
 
 
-def _rotation(theta: float) -> np.ndarray:
+def rotation(theta: float) -> np.ndarray:
+    """2-D rotation matrix (2, 2) of yaw ``theta`` [rad]: world = R @ foot frame."""
     c, s = math.cos(theta), math.sin(theta)
     return np.array([[c, -s], [s, c]])
 
@@ -132,7 +133,7 @@ class Sole:
 
     def world_vertices(self, position: np.ndarray, theta: float) -> np.ndarray:
         """Vertices (V, 2) of the sole placed at ``position`` (2,) [m] with yaw ``theta`` [rad]."""
-        return np.asarray(position) + self.vertices @ _rotation(theta).T
+        return np.asarray(position) + self.vertices @ rotation(theta).T
 
     def shrunk(self, margin: float) -> np.ndarray:
         """Offsets (V,) of the sole shrunk by ``margin`` [m] on every edge."""

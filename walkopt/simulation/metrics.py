@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from walkopt.gait.timing import GaitTiming
-from walkopt.geometry.sole import Sole, convex_hull, signed_distance
+from walkopt.geometry.sole import Sole, convex_hull, rotation, signed_distance
 from walkopt.simulation.closed_loop import SimulationResult
 
 RECOVERED_M = 0.01  # a step within 1 cm of its reference counts as back on the reference
@@ -36,11 +36,6 @@ class FallReport:
     detail: str
 
 
-def _rot(theta: float) -> np.ndarray:
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, -s], [s, c]])
-
-
 def margin_distances(result: SimulationResult) -> np.ndarray:
     """(K,) signed distance of the CoP at each tick k >= 1 to the QP's (shrunk) polygon [m]."""
     p = result.params
@@ -55,10 +50,10 @@ def margin_distances(result: SimulationResult) -> np.ndarray:
         centre = result.footsteps[support].mean(axis=0)
         b = offsets.copy()
         if len(support) == 2:
-            v = _rot(theta).T @ (result.footsteps[support[1]] - result.footsteps[support[0]])
+            v = rotation(theta).T @ (result.footsteps[support[1]] - result.footsteps[support[0]])
             b = b + sole.double_support_extension(v)
         z = result.states[k][0] - p.robot.com_height / p.robot.gravity * result.states[k][2]
-        normals = sole.normals @ _rot(theta).T
+        normals = sole.normals @ rotation(theta).T
         out.append(np.max(normals @ (z - centre) - b))
     return np.array(out)
 
@@ -95,7 +90,7 @@ def inward_deviations(result: SimulationResult) -> np.ndarray:
     n = len(result.footsteps)
     out = np.zeros(n)
     for j in range(n):
-        d = _rot(result.reference_theta[j]).T @ (
+        d = rotation(result.reference_theta[j]).T @ (
             result.footsteps[j] - result.reference_positions[j]
         )
         side = 1.0 if j % 2 else -1.0
