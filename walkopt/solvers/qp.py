@@ -8,7 +8,11 @@ OSQP's solution polishing.
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import casadi as ca
@@ -60,6 +64,21 @@ class QPResult:
     solve_time_s: float
 
 
+@contextlib.contextmanager
+def _quiet_stdout() -> Iterator[None]:
+    """Silence C-level stdout: qpOASES prints its licence banner at every construction, which
+    would bury the CLI's output (its LGPL licence is stated in the README)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 class QPSolver:
     """A CasADi conic solver for fixed sparsity patterns of H and A."""
 
@@ -68,7 +87,10 @@ class QPSolver:
             raise UnknownNameError("solver", name, list(SOLVERS))
         self.name = name
         opts = dict(_OPTIONS[name], error_on_fail=False)
-        self._solver = ca.conic(f"walkopt_{name}", name, {"h": h_sparsity, "a": a_sparsity}, opts)
+        with _quiet_stdout():
+            self._solver = ca.conic(
+                f"walkopt_{name}", name, {"h": h_sparsity, "a": a_sparsity}, opts
+            )
 
     def solve(self, H: ca.DM, g: ca.DM, A: ca.DM, lba: ca.DM, uba: ca.DM) -> QPResult:
         """Solve ``min 1/2 xᵀHx + gᵀx s.t. lba <= Ax <= uba``; never raises on solver failure."""
