@@ -54,3 +54,24 @@ def test_example_script_runs(tmp_path):
     )  # fmt: skip
     assert "right foot at y >= -0.08 m   right-foot y min -0.0800" in out.stdout
     assert (tmp_path / "user_constraints.png").stat().st_size > 10_000
+
+
+def test_solver_failure_mid_walk_gives_the_shifted_plan():
+    """A tick whose QP fails returns the last solution shifted, flagged, never zeros silently."""
+    from walkopt.mpc import WalkingMPC
+    from walkopt.simulation.closed_loop import simulate as run
+
+    # The next footstep 12 cm ahead of the CoM: feasible at first, impossible once the swing foot
+    # is about to land (30) while the CoM has moved on.
+    ahead = constraint_set("ahead", lambda h: (h.footsteps[0, 0] - h.p.x_hat[0], 0.12, ca.inf))
+    mpc = WalkingMPC(Params(), [ahead])
+    r = run(Params(), mpc=mpc)
+    assert r.failure is not None and r.ticks > 5
+    com, feet = mpc.initial_state()
+    c = mpc.timing.known(r.ticks)
+    feet = type(feet)(r.footsteps[: c + 1], r.theta[: c + 1], r.fine_swing[-1])
+    x = r.states[r.ticks]
+    plan = mpc.solve(r.ticks, type(com)(x[:, 0], x[:, 1]), feet)
+    assert not plan.success
+    assert "fallback: plan of sample" in plan.status
+    assert np.all(np.isfinite(plan.jerk)) and np.any(plan.jerk != 0)

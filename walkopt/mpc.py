@@ -48,6 +48,7 @@ class WalkingMPC:
             solver or self.params.solver.name, f.qp.sparsity_out("H"), f.qp.sparsity_out("A")
         )
         self.last_qp: dict[str, ca.DM] | None = None
+        self._last: tuple[int, int, np.ndarray] | None = None  # (k, c, u) of the last solution
 
     @property
     def footsteps_free(self) -> bool:
@@ -58,13 +59,24 @@ class WalkingMPC:
         return self.formulation.qp(**self.schedule.parameters(k, state, feet))
 
     def solve(self, k: int, state: CoMState, feet: FeetState) -> Plan:
-        """Assemble and solve the tick at sample ``k``; a solver failure is ``Plan.success = False``."""
+        """Assemble and solve the tick at sample ``k``.
+
+        A solver failure never raises: the plan has ``success = False``, a defined command (see
+        :meth:`_fallback`) and a status naming the solver's status and the fallback used.
+        """
         start = time.perf_counter()
         values = self.schedule.parameters(k, state, feet)
         qp = self.formulation.qp(**values)
         self.last_qp = qp  # kept for benchmarks and QP export; no copy made
         result = self.solver.solve(qp["H"], qp["g"], qp["A"], qp["lba"], qp["uba"])
-        x = np.nan_to_num(result.x) if not result.success else result.x
+        c = len(feet.positions) - 1
+        status = result.status
+        if result.success:
+            x = result.x
+            self._last = (k, c, x)
+        else:
+            x, how = self._fallback(k, c, values)
+            status = f"{result.status}; fallback: {how}"
         out = self.formulation.predict(u=x, **values)
         arrays = {k_: np.array(v) for k_, v in out.items()}
         return Plan(
@@ -77,9 +89,36 @@ class WalkingMPC:
             footsteps=arrays["footsteps"],
             first_footstep=len(feet.positions),
             success=result.success,
-            status=result.status,
+            status=status,
             solve_time_s=time.perf_counter() - start,
         )
+
+    def _fallback(self, k: int, c: int, values: dict) -> tuple[np.ndarray, str]:
+        """A defined command when the solver fails: the last solution shifted to this tick (the
+        jerks by the samples elapsed, the footsteps by the steps landed), or, with none, zero jerk
+        and the reference footsteps."""
+        N, m = self.formulation.N, self.formulation.m
+        free = self.footsteps_free
+        blocks = [(N, "jerk"), (m, "footstep")] * 2 if free else [(N, "jerk")] * 2
+        if self._last is None or not 0 < k - self._last[0] < N:
+            parts = [
+                np.zeros(N),
+                values["footstep_ref"][:, 0],
+                np.zeros(N),
+                values["footstep_ref"][:, 1],
+            ]
+            return np.concatenate(
+                parts if free else [parts[0], parts[2]]
+            ), "zero jerk, reference footsteps"
+        k0, c0, u = self._last
+        shift_k, shift_c = k - k0, c - c0
+        out, start = [], 0
+        for n, kind in blocks:
+            b = u[start : start + n]
+            shift = shift_k if kind == "jerk" else shift_c
+            out.append(np.concatenate([b[shift:], np.repeat(b[-1:], shift)]) if shift else b)
+            start += n
+        return np.concatenate(out), f"plan of sample {k0} shifted by {shift_k} samples"
 
     def initial_state(self) -> tuple[CoMState, FeetState]:
         """CoM at rest between the two starting feet, both feet on the ground."""

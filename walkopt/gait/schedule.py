@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from walkopt.exceptions import ConfigError
 from walkopt.gait.planner import ReferenceSteps
 from walkopt.gait.timing import GaitTiming
 from walkopt.geometry.sole import Sole, rotation

@@ -9,6 +9,7 @@ OSQP's solution polishing.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import os
 import sys
 import time
@@ -64,6 +65,9 @@ class QPResult:
     solve_time_s: float
 
 
+_LIBC = ctypes.CDLL(None)
+
+
 @contextlib.contextmanager
 def _quiet_stdout() -> Iterator[None]:
     """Silence C-level stdout: qpOASES prints its licence banner at every construction, which
@@ -75,6 +79,7 @@ def _quiet_stdout() -> Iterator[None]:
             os.dup2(null.fileno(), 1)
             yield
     finally:
+        _LIBC.fflush(None)  # C stdio buffers (full when stdout is not a terminal) go to /dev/null
         os.dup2(saved, 1)
         os.close(saved)
 
