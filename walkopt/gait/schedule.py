@@ -65,8 +65,8 @@ class Schedule:
         t, ref, N, m = self.timing, self.reference, self.N, self.m
         c = len(feet.positions) - 1
         if c != t.known(k):
-            raise ValueError(
-                f"feet: {c + 1} footsteps landed, the gait has {t.known(k) + 1} at k={k}"
+            raise ConfigError(
+                "feet.positions", f"{c + 1} landed footsteps", f"{t.known(k) + 1} at sample k = {k}"
             )
 
         def theta_of(j: int) -> float:
