@@ -156,16 +156,18 @@ class GaitParams:
 
 @dataclass(frozen=True)
 class Weights:
-    """Cost weights of (15): 1/2 w_j‖jerk‖² + α/2‖CoM vel‖² + β/2‖CoM − ref‖² + γ/2‖footsteps − ref‖²."""
+    """Cost weights of (15): 1/2 w_j‖jerk‖² + α/2‖CoM vel‖² + β/2‖CoM − ref‖² + γ/2‖footsteps − ref‖²,
+    and δ/2‖θ − θ_ref‖² of the nonlinear MPC (``orientation``, per rad²)."""
 
     jerk: float = 1.0
     velocity: float = 200.0
     com: float = 1000.0
     footstep: float = 1.0e6
+    orientation: float = 1.0e4
 
     def __post_init__(self) -> None:
         _positive("weights", "jerk", self.jerk)
-        for n in ("velocity", "com", "footstep"):
+        for n in ("velocity", "com", "footstep", "orientation"):
             _nonnegative("weights", n, getattr(self, n))
 
 
@@ -174,11 +176,14 @@ class FootstepParams:
     """How footsteps are chosen.
 
     Attributes:
-        mode: ``adaptive`` (the paper) or ``fixed`` (Wieber 2006: footsteps are not variables).
+        mode: ``adaptive`` (the paper), ``fixed`` (Wieber 2006: footsteps are not variables) or
+            ``nonlinear`` (positions and orientations θ free, solved as an NLP).
         com_reference: ``reference`` (18, constant Hessian) or ``actual`` (17).
         relative_x: [min, max] forward position of a step in the previous foot's frame [m].
         relative_y: [min, max] lateral distance of a step from the previous foot [m].
         swing_speed: ``next`` ((30) on the next step only) or ``all`` (every step in the horizon).
+        max_yaw_change: bound on |θ_j − θ_{j−1}|, the change of orientation from one step to the
+            next (the relative yaw of the two feet) [rad]; nonlinear MPC only.
     """
 
     mode: str = "adaptive"
@@ -186,9 +191,11 @@ class FootstepParams:
     relative_x: tuple[float, float] = (-0.30, 0.30)
     relative_y: tuple[float, float] = (0.15, 0.40)
     swing_speed: str = "next"
+    max_yaw_change: float = 0.17
 
     def __post_init__(self) -> None:
-        _choice("footsteps", "mode", self.mode, ("adaptive", "fixed"))
+        _choice("footsteps", "mode", self.mode, ("adaptive", "fixed", "nonlinear"))
+        _nonnegative("footsteps", "max_yaw_change", self.max_yaw_change)
         _choice("footsteps", "com_reference", self.com_reference, ("reference", "actual"))
         _choice("footsteps", "swing_speed", self.swing_speed, ("next", "all"))
         _interval("footsteps", "relative_x", self.relative_x)
@@ -235,6 +242,28 @@ class SolverParams:
 
 
 @dataclass(frozen=True)
+class NonlinearParams:
+    """Solvers of the nonlinear MPC (``footsteps.mode = "nonlinear"``).
+
+    Attributes:
+        solver: ``sqp`` (CasADi sqpmethod with qpOASES, warm-started from the previous tick) or
+            ``ipopt`` (the reference: each tick's NLP solved to convergence).
+        max_iter: iteration limit of either solver per tick.
+        tolerance: primal and dual tolerance.
+    """
+
+    solver: str = "sqp"
+    max_iter: int = 50
+    tolerance: float = 1e-9
+
+    def __post_init__(self) -> None:
+        _choice("nonlinear", "solver", self.solver, ("sqp", "ipopt"))
+        if not isinstance(self.max_iter, int) or self.max_iter < 1:
+            raise ConfigError("nonlinear.max_iter", self.max_iter, "an integer >= 1")
+        _positive("nonlinear", "tolerance", self.tolerance)
+
+
+@dataclass(frozen=True)
 class SimulationParams:
     """Closed-loop simulation and fall detection.
 
@@ -269,6 +298,7 @@ class Params:
     footsteps: FootstepParams = field(default_factory=FootstepParams)
     push: PushParams = field(default_factory=PushParams)
     solver: SolverParams = field(default_factory=SolverParams)
+    nonlinear: NonlinearParams = field(default_factory=NonlinearParams)
     simulation: SimulationParams = field(default_factory=SimulationParams)
 
     def __post_init__(self) -> None:
@@ -384,6 +414,7 @@ __all__ = [
     "SOLVERS",
     "FootstepParams",
     "GaitParams",
+    "NonlinearParams",
     "Params",
     "PushParams",
     "RobotParams",

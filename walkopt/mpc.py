@@ -1,4 +1,9 @@
-"""The walking MPC: formulation -> tick parameters -> QP -> solve -> :class:`Plan`."""
+"""The walking MPC: formulation -> tick parameters -> QP -> solve -> :class:`Plan`.
+
+:class:`WalkingMPC` is the paper's linear MPC (footsteps adaptive or fixed); the nonlinear MPC with
+free orientations (:class:`walkopt.nmpc.NonlinearMPC`) shares everything but the solve.
+:func:`make_mpc` picks one from ``footsteps.mode``.
+"""
 
 from __future__ import annotations
 
@@ -19,13 +24,117 @@ from walkopt.plan import Plan
 from walkopt.solvers import QPSolver
 
 
-class WalkingMPC:
+class MPCBase:
+    """What the linear and the nonlinear MPC share: the formulation, the gait, the schedule, the
+    plan from a solution, and the fallback when a solver fails."""
+
+    def __init__(
+        self,
+        params: Params,
+        extra_constraints: Sequence[ConstraintSet],
+        formulation: Formulation,
+    ) -> None:
+        self.params = params
+        self.extra_constraints = tuple(extra_constraints)
+        self.formulation = formulation
+        self.timing = GaitTiming.from_params(params.gait)
+        self.reference: ReferenceSteps = plan_reference_steps(
+            params.gait, params.footsteps, params.robot
+        )
+        f = formulation
+        self.schedule = Schedule(
+            self.timing, self.reference, f.sole, params.robot.safety_margin, f.N, f.m
+        )
+        self._last: tuple[int, int, np.ndarray] | None = None  # (k, c, w) of the last solution
+
+    @property
+    def footsteps_free(self) -> bool:
+        return bool(self.formulation.footsteps_free)
+
+    def initial_state(self) -> tuple[CoMState, FeetState]:
+        """CoM at rest between the two starting feet, both feet on the ground."""
+        p = self.reference.positions[:2]
+        com = CoMState.at_rest(*p.mean(axis=0))
+        feet = FeetState(p.copy(), self.reference.theta[:2].copy(), p[0].copy())
+        return com, feet
+
+    def shifted_solution(self, k: int, c: int) -> np.ndarray | None:
+        """The last solution moved to sample k with c feet landed: jerks shifted by the samples
+        elapsed, footsteps (and orientations) by the steps landed, last entries repeated."""
+        if self._last is None or not 0 < k - self._last[0] < self.formulation.N:
+            return None
+        k0, c0, w = self._last
+        out, start = [], 0
+        for n, kind in self.formulation.blocks:
+            b = w[start : start + n]
+            shift = k - k0 if kind == "jerk" else c - c0
+            out.append(np.concatenate([b[shift:], np.repeat(b[-1:], shift)]) if shift else b)
+            start += n
+        return np.concatenate(out)
+
+    def reference_solution(self, values: dict[str, np.ndarray]) -> np.ndarray:
+        """Zero jerk, reference footsteps and orientations, in the decision layout."""
+        ref, out = values["footstep_ref"], []
+        axis = 0
+        for n, kind in self.formulation.blocks:
+            if kind == "jerk":
+                out.append(np.zeros(n))
+            elif kind == "footstep":
+                out.append(ref[:, axis])
+                axis += 1
+            else:
+                out.append(np.asarray(values["footstep_theta"], dtype=float).ravel())
+        return np.concatenate(out)
+
+    def fallback(self, k: int, c: int, values: dict) -> tuple[np.ndarray, str]:
+        """A defined command when the solver fails: the last solution shifted to this tick, or,
+        with none, zero jerk and the reference footsteps."""
+        w = self.shifted_solution(k, c)
+        if w is None:
+            return self.reference_solution(values), "zero jerk, reference footsteps"
+        return w, f"plan of sample {self._last[0]} shifted by {k - self._last[0]} samples"
+
+    def make_plan(
+        self,
+        k: int,
+        c: int,
+        values: dict,
+        w: np.ndarray | None,
+        success: bool,
+        status: str,
+        start: float,
+    ) -> Plan:
+        """The Plan of solution ``w`` (or of the fallback when the solver failed)."""
+        if success:
+            self._last = (k, c, w)
+        else:
+            w, how = self.fallback(k, c, values)
+            status = f"{status}; fallback: {how}"
+        out = {n: np.array(v) for n, v in self.formulation.predict(u=w, **values).items()}
+        return Plan(
+            sample=k,
+            jerk=out["jerk"],
+            com=out["com"],
+            com_velocity=out["com_velocity"],
+            com_acceleration=out["com_acceleration"],
+            cop=out["cop"],
+            footsteps=out["footsteps"],
+            footstep_theta=out["theta"].ravel(),
+            first_footstep=c + 1,
+            success=success,
+            status=status,
+            solve_time_s=time.perf_counter() - start,
+            decision=np.asarray(w, dtype=float),
+        )
+
+
+class WalkingMPC(MPCBase):
     """Linear MPC of the paper: adaptive footsteps (default) or fixed (Wieber 2006).
 
     Args:
         params: all parameters (``Params()`` reproduces the paper).
         extra_constraints: user constraint sets, added to the default ones.
-        solver: backend name overriding ``params.solver.name``.
+        solver: QP backend name overriding ``params.solver.name``.
     """
 
     def __init__(
@@ -34,25 +143,15 @@ class WalkingMPC:
         extra_constraints: Sequence[ConstraintSet] = (),
         solver: str | None = None,
     ) -> None:
-        self.params = params or Params()
-        self.formulation = Formulation(self.params, tuple(extra_constraints))
-        self.timing = GaitTiming.from_params(self.params.gait)
-        self.reference: ReferenceSteps = plan_reference_steps(
-            self.params.gait, self.params.footsteps, self.params.robot
-        )
-        f = self.formulation
-        self.schedule = Schedule(
-            self.timing, self.reference, f.sole, self.params.robot.safety_margin, f.N, f.m
-        )
+        params = params or Params()
+        free = None if params.footsteps.mode != "nonlinear" else True
+        formulation = Formulation(params, tuple(extra_constraints), free, False)
+        super().__init__(params, extra_constraints, formulation)
+        qp = formulation.qp
         self.solver = QPSolver(
-            solver or self.params.solver.name, f.qp.sparsity_out("H"), f.qp.sparsity_out("A")
+            solver or params.solver.name, qp.sparsity_out("H"), qp.sparsity_out("A")
         )
         self.last_qp: dict[str, ca.DM] | None = None
-        self._last: tuple[int, int, np.ndarray] | None = None  # (k, c, u) of the last solution
-
-    @property
-    def footsteps_free(self) -> bool:
-        return bool(self.formulation.footsteps_free)
 
     def qp_data(self, k: int, state: CoMState, feet: FeetState) -> dict[str, ca.DM]:
         """H, g, A, lba, uba of the tick at sample ``k``."""
@@ -62,67 +161,24 @@ class WalkingMPC:
         """Assemble and solve the tick at sample ``k``.
 
         A solver failure never raises: the plan has ``success = False``, a defined command (see
-        :meth:`_fallback`) and a status naming the solver's status and the fallback used.
+        :meth:`fallback`) and a status naming the solver's status and the fallback used.
         """
         start = time.perf_counter()
         values = self.schedule.parameters(k, state, feet)
         qp = self.formulation.qp(**values)
         self.last_qp = qp  # kept for benchmarks and QP export; no copy made
-        result = self.solver.solve(qp["H"], qp["g"], qp["A"], qp["lba"], qp["uba"])
-        c = len(feet.positions) - 1
-        status = result.status
-        if result.success:
-            x = result.x
-            self._last = (k, c, x)
-        else:
-            x, how = self._fallback(k, c, values)
-            status = f"{result.status}; fallback: {how}"
-        out = self.formulation.predict(u=x, **values)
-        arrays = {k_: np.array(v) for k_, v in out.items()}
-        return Plan(
-            sample=k,
-            jerk=arrays["jerk"],
-            com=arrays["com"],
-            com_velocity=arrays["com_velocity"],
-            com_acceleration=arrays["com_acceleration"],
-            cop=arrays["cop"],
-            footsteps=arrays["footsteps"],
-            first_footstep=len(feet.positions),
-            success=result.success,
-            status=status,
-            solve_time_s=time.perf_counter() - start,
-        )
+        r = self.solver.solve(qp["H"], qp["g"], qp["A"], qp["lba"], qp["uba"])
+        return self.make_plan(k, len(feet.positions) - 1, values, r.x, r.success, r.status, start)
 
-    def _fallback(self, k: int, c: int, values: dict) -> tuple[np.ndarray, str]:
-        """A defined command when the solver fails: the last solution shifted to this tick (the
-        jerks by the samples elapsed, the footsteps by the steps landed), or, with none, zero jerk
-        and the reference footsteps."""
-        N, m = self.formulation.N, self.formulation.m
-        free = self.footsteps_free
-        blocks = [(N, "jerk"), (m, "footstep")] * 2 if free else [(N, "jerk")] * 2
-        if self._last is None or not 0 < k - self._last[0] < N:
-            parts = [
-                np.zeros(N),
-                values["footstep_ref"][:, 0],
-                np.zeros(N),
-                values["footstep_ref"][:, 1],
-            ]
-            return np.concatenate(
-                parts if free else [parts[0], parts[2]]
-            ), "zero jerk, reference footsteps"
-        k0, c0, u = self._last
-        shift_k, shift_c = k - k0, c - c0
-        out, start = [], 0
-        for n, kind in blocks:
-            b = u[start : start + n]
-            shift = shift_k if kind == "jerk" else shift_c
-            out.append(np.concatenate([b[shift:], np.repeat(b[-1:], shift)]) if shift else b)
-            start += n
-        return np.concatenate(out), f"plan of sample {k0} shifted by {shift_k} samples"
 
-    def initial_state(self) -> tuple[CoMState, FeetState]:
-        """CoM at rest between the two starting feet, both feet on the ground."""
-        p = self.reference.positions[:2]
-        com = CoMState.at_rest(*p.mean(axis=0))
-        feet = FeetState(p.copy(), self.reference.theta[:2].copy(), p[0].copy())
-        return com, feet
+def make_mpc(
+    params: Params,
+    extra_constraints: Sequence[ConstraintSet] = (),
+    solver: str | None = None,
+) -> MPCBase:
+    """The MPC of ``params.footsteps.mode``: linear (adaptive, fixed) or nonlinear."""
+    if params.footsteps.mode == "nonlinear":
+        from walkopt.nmpc import NonlinearMPC
+
+        return NonlinearMPC(params, extra_constraints, solver)
+    return WalkingMPC(params, extra_constraints, solver)

@@ -11,7 +11,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from walkopt.config import Params
-from walkopt.mpc import WalkingMPC
+from walkopt.mpc import MPCBase, make_mpc
 from walkopt.simulation.closed_loop import SimulationResult, simulate
 from walkopt.simulation.metrics import judge_fall, sole_distances
 from walkopt.simulation.push import Push, mass_ratio_of_dv
@@ -31,7 +31,7 @@ class Tolerance:
 def recovers(
     params: Params,
     push: Push,
-    mpc: WalkingMPC,
+    mpc: MPCBase,
     unperturbed: SimulationResult,
 ) -> tuple[bool, str | None]:
     """(recovered, fall reason) of one pushed run."""
@@ -50,7 +50,7 @@ def push_tolerance(
 ) -> Tolerance:
     """Bisect the largest recoverable ``dv`` in [0, dv_max] [m/s] for one controller."""
     t = params.push.time if push_time is None else push_time
-    mpc = WalkingMPC(params)
+    mpc = make_mpc(params)
     unperturbed = simulate(params, mpc=mpc)
     lo, hi, runs, reason = 0.0, dv_max, 0, None
     ok, why = recovers(params, Push.from_direction(t, direction_deg, hi), mpc, unperturbed)

@@ -9,7 +9,7 @@ from pathlib import Path
 from walkopt.config import Params
 from walkopt.constraints import ConstraintSet
 from walkopt.io import write_footsteps_csv, write_json, write_trajectory_csv
-from walkopt.mpc import WalkingMPC
+from walkopt.mpc import make_mpc
 from walkopt.scenarios import SCENARIOS, get_scenario, scenario_push, with_mode
 from walkopt.simulation.closed_loop import SimulationResult, simulate
 from walkopt.simulation.metrics import summarize
@@ -30,7 +30,7 @@ def run_scenario(
     sc = get_scenario(scenario)
     if mode is not None:
         params = with_mode(params, mode)
-    mpc = WalkingMPC(params, extra_constraints)
+    mpc = make_mpc(params, extra_constraints)
     push = scenario_push(sc, params)
     result = simulate(params, push, mpc=mpc)
     unperturbed = simulate(params, mpc=mpc) if push is not None else None

@@ -2,6 +2,7 @@
 
 from walkopt.constraints.base import Constraint, ConstraintSet, constraint_set
 from walkopt.constraints.cop import CoPConstraint
+from walkopt.constraints.orientation_change import OrientationChange
 from walkopt.constraints.relative_placement import RelativePlacement
 from walkopt.constraints.swing_speed import SwingSpeed
 
@@ -9,6 +10,7 @@ __all__ = [
     "CoPConstraint",
     "Constraint",
     "ConstraintSet",
+    "OrientationChange",
     "RelativePlacement",
     "SwingSpeed",
     "constraint_set",

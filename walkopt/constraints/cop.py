@@ -1,6 +1,7 @@
 """CoP inside the support sole at every sample, (26)-(29).
 
-For sample i with support centre p_i (from (17): known foot or future footstep), yaw θ_i and
+For sample i with support centre p_i (from (17): known foot or future footstep), yaw θ_i (a
+parameter in the linear MPC, the footstep's decision variable in the nonlinear one) and
 edge offsets b_i (safety margin already subtracted), each row is
 
     lower_r(b_i) <= n_r(θ_i) · (z_i − p_i) <= upper_r(b_i)                         (26)-(28)
@@ -29,7 +30,7 @@ class CoPConstraint(ConstraintSet):
         rows = []
         for i in range(h.N):
             d = h.cop[i, :] - h.support_position[i, :]
-            normals = self.sole.row_normals(h.p.support_theta[i])
+            normals = self.sole.row_normals(h.support_theta[i])
             bounds = self.sole.row_bounds(h.p.support_offsets[i, :].T)
             for (nx, ny), (lo, up) in zip(normals, bounds, strict=True):
                 rows.append((nx * d[0] + ny * d[1], lo, up))

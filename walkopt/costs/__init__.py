@@ -5,5 +5,13 @@ from walkopt.costs.com_reference import CoMReferenceCost
 from walkopt.costs.com_velocity import CoMVelocityCost
 from walkopt.costs.footstep_reference import FootstepReferenceCost
 from walkopt.costs.jerk import JerkCost
+from walkopt.costs.orientation_reference import OrientationReferenceCost
 
-__all__ = ["CoMReferenceCost", "CoMVelocityCost", "CostTerm", "FootstepReferenceCost", "JerkCost"]
+__all__ = [
+    "CoMReferenceCost",
+    "CoMVelocityCost",
+    "CostTerm",
+    "FootstepReferenceCost",
+    "JerkCost",
+    "OrientationReferenceCost",
+]

@@ -29,7 +29,9 @@ class ParameterSymbols:
         x_hat, y_hat: (3,) CoM state per axis [m, m/s, m/s²].
         support_offset: (N, 2) known part of each sample's support centre [m].
         support_weights: (N, m) weight of each future footstep in each sample's support centre.
-        support_theta: (N,) yaw of each sample's support polygon [rad].
+        support_theta: (N,) planned yaw of each sample's support polygon [rad].
+        support_theta_weights: (N, m) one-hot: the future footstep whose yaw orients sample i's
+            polygon (zero rows for known feet); used when orientations are free.
         support_offsets: (N, V) edge offsets of each sample's support polygon, margin included [m].
         footstep_ref: (m, 2) reference positions of the future footsteps [m].
         footstep_theta: (m,) planned yaw of the future footsteps [rad].
@@ -45,6 +47,7 @@ class ParameterSymbols:
     support_offset: ca.SX
     support_weights: ca.SX
     support_theta: ca.SX
+    support_theta_weights: ca.SX
     support_offsets: ca.SX
     footstep_ref: ca.SX
     footstep_theta: ca.SX
@@ -69,6 +72,7 @@ class ParameterSymbols:
             "support_offset": (N, 2),
             "support_weights": (N, m),
             "support_theta": (N, 1),
+            "support_theta_weights": (N, m),
             "support_offsets": (N, V),
             "footstep_ref": (m, 2),
             "footstep_theta": (m, 1),
@@ -94,8 +98,11 @@ class Horizon:
         com, com_velocity, com_acceleration: (N, 2) at samples k+1 … k+N, by (5)-(6).
         cop: (N, 2) CoP Z_{k+1} by (7) [m].
         footsteps: (m, 2) future footsteps: decision variables, or ``p.footstep_ref`` when fixed.
-        footstep_theta: (m,) yaw of the future footsteps (parameters in the linear MPC).
+        footstep_theta: (m,) yaw of the future footsteps: parameters (the planner's) in the linear
+            MPC, decision variables in the nonlinear one.
         footsteps_free: whether ``footsteps`` are decision variables.
+        orientations_free: whether ``footstep_theta`` are decision variables.
+        support_theta: (N,) yaw of each sample's support polygon (follows ``footstep_theta``).
         support_position: (N, 2) support centre of each sample with the actual footsteps (17).
         support_position_ref: (N, 2) the same with the reference footsteps (18).
         p: the tick's parameters.
@@ -113,14 +120,24 @@ class Horizon:
     footsteps: ca.SX
     footstep_theta: ca.SX
     footsteps_free: bool
+    orientations_free: bool
+    support_theta: ca.SX
     support_position: ca.SX
     support_position_ref: ca.SX
     p: ParameterSymbols
     decision: ca.SX
 
     @staticmethod
-    def build(pred: Predictions, T: float, m: int, V: int, footsteps_free: bool) -> Horizon:
-        """Symbols for one horizon: u = (X⃛, X^f, Y⃛, Y^f) as in (16), or (X⃛, Y⃛) when fixed."""
+    def build(
+        pred: Predictions,
+        T: float,
+        m: int,
+        V: int,
+        footsteps_free: bool,
+        orientations_free: bool = False,
+    ) -> Horizon:
+        """Symbols for one horizon: u = (X⃛, X^f, Y⃛, Y^f) as in (16), or (X⃛, Y⃛) when fixed;
+        the nonlinear MPC appends θ (m,)."""
         N = pred.Ppu.shape[0]
         p = ParameterSymbols.create(N, m, V)
         jx, jy = ca.SX.sym("jerk_x", N), ca.SX.sym("jerk_y", N)
@@ -131,6 +148,12 @@ class Horizon:
         else:
             decision = ca.vertcat(jx, jy)
             footsteps = p.footstep_ref
+        theta = p.footstep_theta
+        support_theta = p.support_theta
+        if orientations_free:
+            theta = ca.SX.sym("theta", m)
+            decision = ca.vertcat(decision, theta)
+            support_theta = p.support_theta + p.support_theta_weights @ (theta - p.footstep_theta)
         state = ca.horzcat(p.x_hat, p.y_hat)
         jerk = ca.horzcat(jx, jy)
 
@@ -147,8 +170,10 @@ class Horizon:
             com_acceleration=predict(pred.Pas, pred.Pau),
             cop=predict(pred.Pzs, pred.Pzu),
             footsteps=footsteps,
-            footstep_theta=p.footstep_theta,
+            footstep_theta=theta,
             footsteps_free=footsteps_free,
+            orientations_free=orientations_free,
+            support_theta=support_theta,
             support_position=p.support_offset + p.support_weights @ footsteps,
             support_position_ref=p.support_offset + p.support_weights @ p.footstep_ref,
             p=p,

@@ -75,6 +75,7 @@ class Schedule:
         offset = np.zeros((N, 2))
         weights = np.zeros((N, m))
         theta = np.zeros(N)
+        theta_weights = np.zeros((N, m))
         bounds = np.tile(self.sole.shrunk(self.margin), (N, 1))
         for i in range(N):
             support = t.support(k + 1 + i).footsteps
@@ -85,6 +86,8 @@ class Schedule:
                 else:
                     weights[i, j - c - 1] += share
             theta[i] = theta_of(support[0])
+            if support[0] > c:
+                theta_weights[i, support[0] - c - 1] = 1.0
             if len(support) == 2:
                 a, b = support
                 pa = feet.positions[a] if a <= c else ref.get(a)[0]
@@ -99,6 +102,7 @@ class Schedule:
             "support_offset": offset,
             "support_weights": weights,
             "support_theta": theta,
+            "support_theta_weights": theta_weights,
             "support_offsets": bounds,
             "footstep_ref": np.array([f[0] for f in future]),
             "footstep_theta": np.array([f[1] for f in future]),

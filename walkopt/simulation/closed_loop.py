@@ -18,7 +18,7 @@ from walkopt.config import Params
 from walkopt.constraints import ConstraintSet
 from walkopt.gait.schedule import FeetState
 from walkopt.model.dynamics import LIPM, CoMState
-from walkopt.mpc import WalkingMPC
+from walkopt.mpc import MPCBase, make_mpc
 from walkopt.simulation.push import Push
 
 
@@ -74,7 +74,7 @@ def simulate(
     params: Params,
     push: Push | None = None,
     extra_constraints: Sequence[ConstraintSet] = (),
-    mpc: WalkingMPC | None = None,
+    mpc: MPCBase | None = None,
     solver: str | None = None,
     qp_log: list | None = None,
 ) -> SimulationResult:
@@ -84,7 +84,7 @@ def simulate(
     ``simulation.fall_distance`` from every support foot; both are recorded, not raised.
     ``qp_log``, if given, receives each tick's QP data (H, g, A, lba, uba).
     """
-    mpc = mpc or WalkingMPC(params, extra_constraints, solver)
+    mpc = mpc or make_mpc(params, extra_constraints, solver)
     timing, model = mpc.timing, LIPM(params.robot.com_height, params.robot.gravity)
     T = timing.T
     n_sub = round(T / params.simulation.fine_step)
@@ -110,7 +110,7 @@ def simulate(
             solve_times.pop()
             statuses.pop()
             break
-        jerk, target = plan.jerk[0], plan.next_footstep
+        jerk, target, target_theta = plan.jerk[0], plan.next_footstep, plan.footstep_theta[0]
         jerks.append(jerk)
         planned.append(target.copy())
         c = len(positions) - 1
@@ -145,7 +145,7 @@ def simulate(
             swing = swing + (target - swing) / (touchdown - k)
         if touchdown == k + 1:
             positions.append(target.copy())
-            thetas.append(mpc.reference.get(c + 1)[1])
+            thetas.append(float(target_theta))
             touchdowns.append((k + 1) * T)
             swing = positions[c].copy()  # the foot on F_c lifts next
         support = timing.support(k + 1).footsteps
