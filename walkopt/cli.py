@@ -1,4 +1,4 @@
-"""Command line: ``walkopt simulate | push-tolerance | bench | demo``. Errors are one line, exit status 2."""
+"""Command line: ``walkopt simulate | push-tolerance | compare | bench | demo``. Errors are one line, exit status 2."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from pathlib import Path
 from walkopt.config import Params, load_params
 from walkopt.exceptions import ConfigError, WalkoptError
 from walkopt.io import write_json
-from walkopt.scenarios import SCENARIOS, with_mode
+from walkopt.scenarios import SCENARIOS, load_scenario_params, with_mode
 
 DIRECTIONS = {"lateral": 90.0, "diagonal": 135.0}
 
@@ -24,6 +24,9 @@ def _progress(msg: str) -> None:
 
 
 def _params(args: argparse.Namespace) -> Params:
+    scenario = getattr(args, "scenario", None)
+    if scenario is not None:
+        return load_scenario_params(scenario, args.config, args.set)
     return load_params(args.config, args.set)
 
 
@@ -110,6 +113,24 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_compare(args: argparse.Namespace) -> int:
+    from walkopt.compare import compare, compare_table
+
+    params = _params(args)
+    out = Path(args.out) if args.out else None
+    result = compare(params, args.scenario, out, not args.no_tolerance, _progress)
+    print(compare_table(result))
+    if "push_tolerance_ratio_nonlinear_to_linear" in result:
+        print(
+            f"push tolerance ratio nonlinear/linear: {result['push_tolerance_ratio_nonlinear_to_linear']:.2f}"
+        )
+    if "figure" in result:
+        print(f"wrote {result['figure']}")
+    if args.json:
+        print(f"wrote {write_json(result, Path(args.json))}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="walkopt", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -122,7 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("simulate", help="run one scenario in closed loop")
     p.add_argument("--scenario", default="walk", help=" | ".join(SCENARIOS))
-    p.add_argument("--footsteps", choices=["adaptive", "fixed"], default=None)
+    p.add_argument("--footsteps", choices=["adaptive", "fixed", "nonlinear"], default=None)
     p.add_argument("--push-dv", type=float, default=None, help="push magnitude [m/s]")
     p.add_argument("--push-mass-ratio", type=float, default=None, help="ball mass / robot mass")
     p.add_argument("--out", help="folder for plots and CSV files")
@@ -136,6 +157,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", help="write the result here")
     common(p)
     p.set_defaults(func=cmd_push_tolerance)
+
+    p = sub.add_parser("compare", help="linear (θ planned) vs nonlinear (θ free) on one scenario")
+    p.add_argument("--scenario", default="turn", help=" | ".join(SCENARIOS))
+    p.add_argument("--out", help="folder for the side-by-side figure")
+    p.add_argument("--json", help="write the comparison here")
+    p.add_argument("--no-tolerance", action="store_true", help="skip the push-tolerance bisection")
+    common(p)
+    p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("bench", help="time every QP backend on the same closed-loop QPs")
     p.add_argument("--repeats", type=int, default=3)

@@ -104,8 +104,10 @@ class GaitParams:
         steps: number of walking steps (touchdowns) before the stop step.
         step_length: forward (or lateral for ``path = "side"``) length of a step [m].
         step_width: lateral distance between the two foot centres [m].
-        path: ``straight`` | ``side`` | ``arc``.
+        path: ``straight`` | ``side`` | ``arc`` | ``sharp`` (straight, then a turn of
+            ``turn_angle_deg`` spread over ``turn_steps`` steps, then straight).
         turn_radius: radius of the arc followed by the midline of the feet [m] (>0 turns left).
+        turn_angle_deg, turn_steps: the sharp turn [deg] (>0 turns left) and its number of steps.
     """
 
     sampling_period: float = 0.1
@@ -119,6 +121,8 @@ class GaitParams:
     step_width: float = 0.20
     path: str = "straight"
     turn_radius: float = 1.0
+    turn_angle_deg: float = 90.0
+    turn_steps: int = 4
 
     def __post_init__(self) -> None:
         _positive("gait", "sampling_period", self.sampling_period)
@@ -141,7 +145,11 @@ class GaitParams:
             )
         _nonnegative("gait", "step_length", self.step_length)
         _positive("gait", "step_width", self.step_width)
-        _choice("gait", "path", self.path, ("straight", "side", "arc"))
+        _choice("gait", "path", self.path, ("straight", "side", "arc", "sharp"))
+        if not isinstance(self.turn_steps, int) or self.turn_steps < 1:
+            raise ConfigError("gait.turn_steps", self.turn_steps, "an integer >= 1")
+        if not (math.isfinite(self.turn_angle_deg) and abs(self.turn_angle_deg) <= 180):
+            raise ConfigError("gait.turn_angle_deg", self.turn_angle_deg, "-180 to 180 degrees")
         if not (math.isfinite(self.turn_radius) and abs(self.turn_radius) > self.step_width / 2):
             raise ConfigError(
                 "gait.turn_radius",

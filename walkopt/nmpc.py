@@ -107,7 +107,7 @@ class NonlinearMPC(MPCBase):
         values = self.schedule.parameters(k, state, feet)
         c = len(feet.positions) - 1
         p = f.pack(values)
-        lbg, ubg = f.nlp.bounds(p)
+        lbg, ubg = (np.array(b).ravel() for b in f.nlp.bounds(p))
         lbx = np.full(f.n_variables, -np.inf)
         ubx = np.full(f.n_variables, np.inf)
         if self.fix_orientations:
@@ -123,7 +123,7 @@ class NonlinearMPC(MPCBase):
             # sqpmethod can report "Solve_Succeeded" with success = False after one iteration
             # (CasADi 3.8); trust the status only with the rows checked here.
             g = np.array(out["g"]).ravel()
-            feasible = bool(np.all(g >= np.ravel(lbg) - 1e-6) and np.all(g <= np.ravel(ubg) + 1e-6))
+            feasible = bool(np.all(g >= lbg - 1e-6) and np.all(g <= ubg + 1e-6))
             success = (
                 (bool(stats.get("success", False)) or status == "Solve_Succeeded")
                 and feasible

@@ -1,4 +1,5 @@
-"""Reference step planner: straight walk, side-stepping, turning along an arc; start and stop.
+"""Reference step planner: straight walk, side-stepping, turning along an arc or sharply; start and
+stop.
 
 The planner places the midline of the feet along a path, one step length apart, and puts the
 feet at ±step_width/2 across it, alternating right (F_0, F_2, …) and left (F_1, F_3, …). The walk
@@ -9,6 +10,7 @@ footstep variables of the MPC that no sample uses still have a feasible referenc
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -62,10 +64,12 @@ def plan_reference_steps(
         mid, heading = np.column_stack([s, 0 * s]), 0 * s
     elif gait.path == "side":
         mid, heading = np.column_stack([0 * s, s]), 0 * s
-    else:
+    elif gait.path == "arc":
         R = gait.turn_radius
         heading = s / R
         mid = np.column_stack([R * np.sin(heading), R * (1 - np.cos(heading))])
+    else:
+        heading, mid = _sharp_turn(n_walk, L, math.radians(gait.turn_angle_deg), gait.turn_steps)
     across = np.column_stack([-np.sin(heading), np.cos(heading)])
     positions = mid + (side * w / 2)[:, None] * across
     pad = [(len(side) - 2 + i % 2) for i in range(padding)]
@@ -77,6 +81,22 @@ def plan_reference_steps(
     )
     _check_feasible(ref, gait, footsteps, robot)
     return ref
+
+
+def _sharp_turn(
+    n_walk: int, L: float, angle: float, steps: int, first: int = 4
+) -> tuple[np.ndarray, np.ndarray]:
+    """Headings (n,) and midline points (n, 2): straight up to F_{first−1}, then ``angle`` [rad]
+    added in ``steps`` equal parts, then straight; each step advances L along the mean heading."""
+    j = np.arange(n_walk)
+    heading = angle * np.clip((j - first + 1) / steps, 0.0, 1.0)
+    heading[-1] = heading[-2]  # the stop step beside the last one
+    mid = np.zeros((n_walk, 2))
+    for i in range(2, n_walk - 1):
+        h = (heading[i - 1] + heading[i]) / 2 if i > 2 else heading[i]
+        mid[i] = mid[i - 1] + L * np.array([math.cos(h), math.sin(h)])
+    mid[-1] = mid[-2]
+    return heading, mid
 
 
 def _check_feasible(

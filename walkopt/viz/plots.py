@@ -147,9 +147,15 @@ def plot_time_series(result: SimulationResult, path: Path, title: str = "") -> P
     return path
 
 
-def plot_comparison(results: dict[str, SimulationResult], path: Path, title: str = "") -> Path:
-    """Top views of several runs (e.g. fixed vs adaptive) stacked, sharing axes."""
-    fig, axes = plt.subplots(len(results), 1, figsize=(10, 3.6 * len(results)), sharex=True)
+def plot_comparison(
+    results: dict[str, SimulationResult], path: Path, title: str = "", side_by_side: bool = False
+) -> Path:
+    """Top views of several runs (e.g. fixed vs adaptive), stacked or side by side, same axes."""
+    n = len(results)
+    if side_by_side:
+        fig, axes = plt.subplots(1, n, figsize=(6.5 * n, 6.5), sharex=True, sharey=True)
+    else:
+        fig, axes = plt.subplots(n, 1, figsize=(10, 3.6 * n), sharex=True)
     axes = np.atleast_1d(axes)
     for ax, (name, r) in zip(axes, results.items(), strict=True):
         fell = r.summary.get("fell")
