@@ -39,7 +39,13 @@ def _solver_options(name: str, max_iter: int, tol: float) -> tuple[str, dict]:
         return "ipopt", {
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
-            "ipopt.tol": tol,
+            # Ipopt relaxes bounds by 1e-8 and stops on an overall error by default; both leave it
+            # ~1e-6 from the exact solution. These settings agree with qpOASES to 1e-12 on the
+            # linear problem (tests/test_nonlinear.py).
+            "ipopt.tol": tol / 10,
+            "ipopt.dual_inf_tol": tol / 10,
+            "ipopt.compl_inf_tol": tol / 1000,
+            "ipopt.bound_relax_factor": 0.0,
             "ipopt.max_iter": max_iter,
             "print_time": False,
             "error_on_fail": False,
