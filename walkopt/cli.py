@@ -103,11 +103,14 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from walkopt.bench import bench_table, run_bench
+    from walkopt.bench import bench_table, nonlinear_table, run_bench, run_nonlinear_bench
 
     _progress("timing every QP backend on the closed-loop QPs of the three scenarios:")
     result = run_bench(_params(args), args.repeats, _progress)
     print(bench_table(result))
+    _progress("nonlinear MPC, closed loop on the turning scenarios:")
+    result["nonlinear"] = run_nonlinear_bench(_progress)
+    print(nonlinear_table(result["nonlinear"]))
     if args.json:
         print(f"wrote {write_json(result, Path(args.json))}")
     return 0

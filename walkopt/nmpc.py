@@ -32,6 +32,7 @@ from walkopt.plan import Plan
 from walkopt.solvers.qp import _quiet_stdout
 
 NLP_SOLVERS = ("sqp", "ipopt")
+CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Search_Direction_Becomes_Too_Small")
 
 
 def _solver_options(name: str, max_iter: int, tol: float) -> tuple[str, dict]:
@@ -127,11 +128,13 @@ class NonlinearMPC(MPCBase):
             w = np.array(out["x"]).ravel()
             status = str(stats.get("return_status", "unknown"))
             # sqpmethod can report "Solve_Succeeded" with success = False after one iteration
-            # (CasADi 3.8); trust the status only with the rows checked here.
+            # (CasADi 3.8), and both solvers stop with "Search_Direction_Becomes_Too_Small" at
+            # the optimum to machine precision under our tight tolerances: accept these
+            # statuses only with the rows checked here.
             g = np.array(out["g"]).ravel()
             feasible = bool(np.all(g >= lbg - 1e-6) and np.all(g <= ubg + 1e-6))
             success = (
-                (bool(stats.get("success", False)) or status == "Solve_Succeeded")
+                (bool(stats.get("success", False)) or status in CONVERGED)
                 and feasible
                 and bool(np.all(np.isfinite(w)))
             )
