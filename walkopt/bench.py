@@ -14,7 +14,7 @@ import numpy as np
 
 from walkopt.config import SOLVERS, Params
 from walkopt.mpc import WalkingMPC
-from walkopt.scenarios import SCENARIOS, get_scenario, scenario_push
+from walkopt.scenarios import PAPER_SCENARIOS, TURN_SCENARIOS, get_scenario, scenario_push
 from walkopt.simulation.closed_loop import simulate
 from walkopt.solvers import QPSolver
 
@@ -24,7 +24,7 @@ def closed_loop_qps(params: Params) -> tuple[WalkingMPC, list[dict], list[float]
     mpc = WalkingMPC(params)
     qps: list[dict] = []
     ticks: list[float] = []
-    for name in SCENARIOS:
+    for name in PAPER_SCENARIOS:
         r = simulate(params, scenario_push(get_scenario(name), params), mpc=mpc, qp_log=qps)
         ticks += r.solve_times.tolist()
     return mpc, qps, ticks
@@ -75,9 +75,6 @@ def run_bench(
         "tick_p99_us": float(np.percentile(ticks, 99) * 1e6),
         "machine": f"{platform.machine()}, {platform.python_implementation()} {platform.python_version()}",
     }
-
-
-TURN_SCENARIOS = ("turn", "sharp-turn", "turn-push")
 
 
 def run_nonlinear_bench(progress: Callable[[str], None] = print) -> dict:

@@ -10,7 +10,7 @@ from walkopt.config import Params
 from walkopt.constraints import ConstraintSet
 from walkopt.io import write_footsteps_csv, write_json, write_trajectory_csv
 from walkopt.mpc import make_mpc
-from walkopt.scenarios import SCENARIOS, get_scenario, scenario_push, with_mode
+from walkopt.scenarios import PAPER_SCENARIOS, SCENARIOS, get_scenario, scenario_push, with_mode
 from walkopt.simulation.closed_loop import SimulationResult, simulate
 from walkopt.simulation.metrics import summarize
 from walkopt.viz.plots import plot_comparison, plot_time_series, plot_top_view
@@ -93,11 +93,12 @@ def summary_table(rows: list[dict]) -> str:
 def run_demo(
     params: Params, out: Path, progress: Callable[[str], None] = print
 ) -> dict[str, list[Path]]:
-    """The paper's three scenarios with fixed and adaptive footsteps: figures, CSV, summary."""
+    """The paper's three scenarios with fixed and adaptive footsteps (figures, CSV, summary), and
+    the linear vs nonlinear MPC on the push during a turn."""
     out.mkdir(parents=True, exist_ok=True)
     written: dict[str, list[Path]] = {}
     rows = []
-    for name in SCENARIOS:
+    for name in PAPER_SCENARIOS:
         results = {}
         for mode in ("fixed", "adaptive"):
             progress(f"[demo] {name}: {mode} footsteps ...")
@@ -113,7 +114,15 @@ def run_demo(
                 f"{name}: {SCENARIOS[name].description}",
             )
         ]
-    table = summary_table(rows)
+    from walkopt.compare import compare, compare_table
+    from walkopt.scenarios import load_scenario_params
+
+    progress("[demo] turn-push: linear vs nonlinear MPC ...")
+    turn = compare(
+        load_scenario_params("turn-push"), "turn-push", out / "turn-push", False, progress
+    )
+    written["turn-push-linear-vs-nonlinear"] = [Path(turn["figure"])]
+    table = summary_table(rows) + "\nturn-push, linear vs nonlinear MPC:\n\n" + compare_table(turn)
     (out / "summary.md").write_text(table)
     write_json({"runs": rows}, out / "summary.json")
     written["summary"] = [out / "summary.md", out / "summary.json"]

@@ -70,6 +70,10 @@ SCENARIOS = {
 }
 
 
+PAPER_SCENARIOS = ("walk", "lateral-push", "diagonal-push")
+TURN_SCENARIOS = ("turn", "sharp-turn", "turn-push")
+
+
 def get_scenario(name: str) -> Scenario:
     """The scenario called ``name``."""
     if name not in SCENARIOS:

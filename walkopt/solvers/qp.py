@@ -100,8 +100,12 @@ class QPSolver:
     def solve(self, H: ca.DM, g: ca.DM, A: ca.DM, lba: ca.DM, uba: ca.DM) -> QPResult:
         """Solve ``min 1/2 xᵀHx + gᵀx s.t. lba <= Ax <= uba``; never raises on solver failure."""
         start = time.perf_counter()
+        # OSQP prints "Polishing not needed" even with verbose off; its solves take milliseconds,
+        # so silencing it costs nothing measurable. The others print nothing.
+        quiet = _quiet_stdout() if self.name == "osqp" else contextlib.nullcontext()
         try:
-            out = self._solver(h=H, g=g, a=A, lba=lba, uba=uba)
+            with quiet:
+                out = self._solver(h=H, g=g, a=A, lba=lba, uba=uba)
             stats = self._solver.stats()
             x = np.array(out["x"]).ravel()
             success = bool(stats.get("success", False)) and bool(np.all(np.isfinite(x)))

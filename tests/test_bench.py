@@ -1,0 +1,20 @@
+"""`walkopt bench` runs and reports every backend on the same QPs (timings are not asserted)."""
+
+import json
+import subprocess
+import sys
+
+
+def test_bench_cli(tmp_path):
+    out = subprocess.run(
+        [sys.executable, "-m", "walkopt.cli", "bench", "--repeats", "1", "--json", str(tmp_path / "b.json")],
+        capture_output=True, text=True, timeout=900,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    b = json.loads((tmp_path / "b.json").read_text())
+    assert b["qps"] == 333 and b["variables"] == 34 and b["rows"] == 36
+    assert set(b["solvers"]) == {"qpoases", "osqp", "daqp", "highs", "proxqp"}
+    for r in b["solvers"].values():
+        assert r["failures"] == 0 and r["max_diff_to_qpoases"] < 1e-6 and r["median_us"] > 0
+    assert b["nonlinear"]["sqp"]["ticks"] == 333 and b["nonlinear"]["ipopt"]["median_ms"] > 0
+    assert "Polishing" not in out.stdout
