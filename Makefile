@@ -4,16 +4,21 @@ VENV := .venv
 BIN := $(VENV)/bin
 OUT ?= out/demo
 
-.PHONY: demo test lint bench clean
+.PHONY: demo playback test lint bench clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[viz,dev]'
+	$(BIN)/pip install --quiet -e '.[viz,dev,cluster]'
 	touch $@
 
 demo: $(BIN)/.installed
 	$(BIN)/walkopt demo --out $(OUT)
+	$(MAKE) playback
+
+# Whole-body playback of the lateral push, fixed vs adaptive footsteps, as one offline HTML file.
+playback: $(BIN)/.installed
+	$(BIN)/python -m walkopt.viz.view_cli view --scenario lateral-push --html $(OUT)/lateral-push/playback.html
 
 lint: $(BIN)/.installed
 	$(BIN)/ruff check walkopt tests examples

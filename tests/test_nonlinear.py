@@ -21,7 +21,7 @@ from walkopt.simulation.closed_loop import simulate
 from walkopt.simulation.metrics import margin_distances, sole_distances
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def nonlinear_run(scenario: str, solver: str = "sqp"):
     p = load_scenario_params(
         scenario, overrides=["footsteps.mode=nonlinear", f"nonlinear.solver={solver}"]

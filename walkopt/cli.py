@@ -1,4 +1,4 @@
-"""Command line: ``walkopt simulate | push-tolerance | compare | bench | demo``. Errors are one line, exit status 2."""
+"""Command line: ``walkopt simulate | push-tolerance | compare | bench | demo | view``. Errors are one line, exit status 2."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ from walkopt.config import Params, load_params
 from walkopt.exceptions import ConfigError, WalkoptError
 from walkopt.io import write_json
 from walkopt.scenarios import SCENARIOS, load_scenario_params, with_mode
+from walkopt.viz.view_cli import add_view_parser
 
 DIRECTIONS = {"lateral": 90.0, "diagonal": 135.0}
 
@@ -179,6 +180,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out/demo")
     common(p)
     p.set_defaults(func=cmd_demo)
+
+    add_view_parser(sub)
     return parser
 
 

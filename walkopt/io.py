@@ -5,13 +5,12 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 from pathlib import Path
 
 import numpy as np
 
-from walkopt.gait.timing import GaitTiming
 from walkopt.simulation.closed_loop import SimulationResult
+from walkopt.simulation.metrics import fine_supports
 
 
 def _side(j: int) -> str:
@@ -20,17 +19,15 @@ def _side(j: int) -> str:
 
 def write_trajectory_csv(result: SimulationResult, path: Path) -> Path:
     """Fine grid: time; CoM x, y position/velocity/acceleration; CoP x, y; the support."""
-    timing = GaitTiming.from_params(result.params.gait)
+    supports = fine_supports(result)
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(
             ["time_s", "com_x_m", "com_y_m", "com_vx_mps", "com_vy_mps", "com_ax_mps2",
              "com_ay_mps2", "cop_x_m", "cop_y_m", "support"]
         )  # fmt: skip
-        for t, s, z in zip(result.fine_times, result.fine_com, result.fine_cop, strict=True):
-            k = int(math.floor(t / timing.T + 1e-9))
-            on_sample = abs(t - k * timing.T) < 1e-9
-            sup = (timing.support(k) if on_sample else timing.interval_support(k)).footsteps
+        rows = zip(result.fine_times, result.fine_com, result.fine_cop, supports, strict=True)
+        for t, s, z, sup in rows:
             support = "double" if len(sup) == 2 else _side(sup[0])
             w.writerow([f"{t:.4f}", *(f"{v:.9g}" for v in s.T.ravel()[[0, 3, 1, 4, 2, 5]]),
                         f"{z[0]:.9g}", f"{z[1]:.9g}", support])  # fmt: skip

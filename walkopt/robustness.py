@@ -7,6 +7,7 @@ For a push direction and time, a run with velocity change ``dv`` is recovered wh
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -26,6 +27,14 @@ class Tolerance:
     mass_ratio: float
     first_fall_reason: str | None
     runs: int
+
+
+@functools.lru_cache(maxsize=16)
+def controller(params: Params) -> tuple[MPCBase, SimulationResult]:
+    """The MPC of ``params`` and its unperturbed run, built once per process (sweeps evaluate
+    many points with the same parameters). Runs are deterministic, so sharing is safe."""
+    mpc = make_mpc(params)
+    return mpc, simulate(params, mpc=mpc)
 
 
 def recovers(
@@ -50,8 +59,7 @@ def push_tolerance(
 ) -> Tolerance:
     """Bisect the largest recoverable ``dv`` in [0, dv_max] [m/s] for one controller."""
     t = params.push.time if push_time is None else push_time
-    mpc = make_mpc(params)
-    unperturbed = simulate(params, mpc=mpc)
+    mpc, unperturbed = controller(params)
     lo, hi, runs, reason = 0.0, dv_max, 0, None
     ok, why = recovers(params, Push.from_direction(t, direction_deg, hi), mpc, unperturbed)
     runs += 1

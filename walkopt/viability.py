@@ -29,8 +29,7 @@ from walkopt.config import Params
 from walkopt.formulation import Formulation
 from walkopt.gait.schedule import FeetState, Schedule
 from walkopt.model.dynamics import LIPM, CoMState
-from walkopt.mpc import make_mpc
-from walkopt.simulation.closed_loop import SimulationResult, simulate
+from walkopt.simulation.closed_loop import SimulationResult
 
 S_MAX = 3.0  # m/s, beyond any push a walking LIPM survives
 
@@ -57,8 +56,10 @@ def viability_bound(
     which the constraints can still be satisfied and the robot captured (see the module doc)."""
     mode = "adaptive" if footsteps_free else "fixed"
     base = replace(params, footsteps=replace(params.footsteps, mode=mode))
-    if unperturbed is None:
-        unperturbed = simulate(base, mpc=make_mpc(base))
+    from walkopt.robustness import controller
+
+    mpc, run = controller(base)
+    unperturbed = unperturbed or run
     T = base.gait.sampling_period
     kp = int(math.floor(push_time / T + 1e-9))
     tau = push_time - kp * T
@@ -69,7 +70,6 @@ def viability_bound(
     a = math.radians(direction_deg)
     dstate = np.outer([T - tau, 1.0, 0.0], [math.cos(a), math.sin(a)])  # d x̂(k1) / d s
 
-    mpc = make_mpc(base)
     end = mpc.timing.end_sample
     n = end - k1
     long = replace(

@@ -177,12 +177,18 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
+def signed_distances(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """:func:`signed_distance` of many points (P, 2) at once -> (P,) [m]."""
+    edges = np.roll(polygon, -1, axis=0) - polygon
+    normals = np.column_stack([edges[:, 1], -edges[:, 0]]) / np.linalg.norm(edges, axis=1)[:, None]
+    offsets = np.einsum("ij,ij->i", normals, polygon)
+    return np.max(np.asarray(points) @ normals.T - offsets, axis=1)
+
+
 def signed_distance(point: np.ndarray, polygon: np.ndarray) -> float:
     """Largest signed edge distance of ``point`` (2,) to a CCW convex ``polygon`` (V, 2) [m].
 
     Negative inside (minus the distance to the nearest edge), positive outside (the largest
     half-space violation, exact except past a corner where it is a lower bound).
     """
-    edges = np.roll(polygon, -1, axis=0) - polygon
-    normals = np.column_stack([edges[:, 1], -edges[:, 0]]) / np.linalg.norm(edges, axis=1)[:, None]
-    return float(np.max(np.einsum("ij,ij->i", normals, point - polygon)))
+    return float(signed_distances(np.asarray(point)[None, :], polygon)[0])

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from walkopt.gait.timing import GaitTiming
-from walkopt.geometry.sole import Sole, convex_hull, rotation, signed_distance
+from walkopt.geometry.sole import Sole, convex_hull, rotation, signed_distances
 from walkopt.simulation.closed_loop import SimulationResult
 
 RECOVERED_M = 0.01  # a step within 1 cm of its reference counts as back on the reference
@@ -58,24 +58,31 @@ def margin_distances(result: SimulationResult) -> np.ndarray:
     return np.array(out)
 
 
-def sole_distances(result: SimulationResult) -> np.ndarray:
-    """(F,) signed distance of the true CoP on the fine grid to the true support polygon [m]."""
-    p = result.params
-    timing, sole = GaitTiming.from_params(p.gait), Sole.from_robot(p.robot)
-    T = timing.T
-    out = np.empty(len(result.fine_times))
-    cache: dict = {}
-    for i, t in enumerate(result.fine_times):
+def fine_supports(result: SimulationResult) -> list[tuple[int, ...]]:
+    """(F,) the footsteps supporting the robot at each fine time: the sample's support at a
+    sample time, the interval's (both feet in a double support) between samples."""
+    timing = GaitTiming.from_params(result.params.gait)
+    T, n = timing.T, len(result.footsteps)
+    out = []
+    for t in result.fine_times:
         s = int(math.floor(t / T + 1e-9))
         on_sample = abs(t - s * T) < 1e-9
         support = (timing.support(s) if on_sample else timing.interval_support(s)).footsteps
-        support = tuple(j for j in support if j < len(result.footsteps))
-        if support not in cache:
-            verts = np.vstack(
-                [sole.world_vertices(result.footsteps[j], result.theta[j]) for j in support]
-            )
-            cache[support] = convex_hull(verts)
-        out[i] = signed_distance(result.fine_cop[i], cache[support])
+        out.append(tuple(j for j in support if j < n))
+    return out
+
+
+def sole_distances(result: SimulationResult) -> np.ndarray:
+    """(F,) signed distance of the true CoP on the fine grid to the true support polygon [m]."""
+    sole = Sole.from_robot(result.params.robot)
+    supports = fine_supports(result)
+    out = np.empty(len(supports))
+    groups: dict[tuple[int, ...], list[int]] = {}
+    for i, key in enumerate(supports):
+        groups.setdefault(key, []).append(i)
+    for key, idx in groups.items():
+        verts = np.vstack([sole.world_vertices(result.footsteps[j], result.theta[j]) for j in key])
+        out[idx] = signed_distances(result.fine_cop[idx], convex_hull(verts))
     return out
 
 

@@ -12,9 +12,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Polygon as PolygonPatch  # noqa: E402
 
-from walkopt.gait.timing import GaitTiming  # noqa: E402
 from walkopt.geometry.sole import Sole  # noqa: E402
 from walkopt.simulation.closed_loop import SimulationResult  # noqa: E402
+from walkopt.simulation.metrics import fine_supports  # noqa: E402
 
 
 def _shrunk_vertices(sole: Sole, margin: float, position: np.ndarray, theta: float) -> np.ndarray:
@@ -90,20 +90,11 @@ def draw_top_view(ax: plt.Axes, result: SimulationResult, title: str = "") -> No
 
 def support_bounds(result: SimulationResult) -> np.ndarray:
     """(F, 2, 2) [min, max] of the true support along x and y at each fine time [m]."""
-    p = result.params
-    timing, sole = GaitTiming.from_params(p.gait), Sole.from_robot(p.robot)
-    out = np.empty((len(result.fine_times), 2, 2))
-    for i, t in enumerate(result.fine_times):
-        s = int(math.floor(t / timing.T + 1e-9))
-        on_sample = abs(t - s * timing.T) < 1e-9
-        support = (timing.support(s) if on_sample else timing.interval_support(s)).footsteps
-        verts = np.vstack(
-            [
-                sole.world_vertices(result.footsteps[j], result.theta[j])
-                for j in support
-                if j < len(result.footsteps)
-            ]
-        )
+    sole = Sole.from_robot(result.params.robot)
+    supports = fine_supports(result)
+    out = np.empty((len(supports), 2, 2))
+    for i, key in enumerate(supports):
+        verts = np.vstack([sole.world_vertices(result.footsteps[j], result.theta[j]) for j in key])
         out[i, :, 0], out[i, :, 1] = verts.min(axis=0), verts.max(axis=0)
     return out
 

@@ -101,8 +101,7 @@ class Humanoid:
     q_posture: np.ndarray
 
     def frame_id(self, name: str) -> int:
-        import pinocchio as pin  # noqa: F401  (the model's methods need the bindings loaded)
-
+        """Index of frame ``name``; raises UnknownNameError listing the model's frames."""
         fid = self.model.getFrameId(name)
         if fid >= self.model.nframes:
             raise UnknownNameError("frame", name, [f.name for f in self.model.frames])
@@ -164,8 +163,7 @@ def sole_polygon(humanoid: Humanoid, tolerance: float = 0.005) -> np.ndarray:
         return np.array([[a, -b], [a, b], [-a, b], [-a, -b]])
     cm = humanoid.collision_model
     geom = cm.geometryObjects[cm.getGeometryId(spec.sole_geometry)]
-    bvh = geom.geometry
-    vertices = np.array([bvh.vertices(i) for i in range(bvh.num_vertices)]) * geom.meshScale
+    vertices = np.asarray(geom.geometry.vertices()) * geom.meshScale  # (V, 3) in the geometry frame
     # geometry placement and sole frame are both relative to the same parent joint
     sole = humanoid.model.frames[humanoid.frame_id(spec.left_sole)]
     to_sole = sole.placement.inverse() * geom.placement
