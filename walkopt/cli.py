@@ -1,4 +1,5 @@
-"""Command line: ``walkopt simulate | push-tolerance | compare | bench | demo | view``. Errors are one line, exit status 2."""
+"""Command line: ``walkopt simulate | push-tolerance | compare | viability | map | sweep | bench | demo |
+view``. Errors are one line, exit status 2."""
 
 from __future__ import annotations
 
@@ -135,6 +136,74 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _direction(text: str) -> float:
+    if text in DIRECTIONS:
+        return DIRECTIONS[text]
+    try:
+        return float(text)
+    except ValueError:
+        raise ConfigError("--direction", text, "lateral | diagonal | an angle in degrees") from None
+
+
+def cmd_viability(args: argparse.Namespace) -> int:
+    from walkopt.robustness import push_tolerance
+    from walkopt.viability import viability_bound
+
+    params = _params(args)
+    direction = _direction(args.direction)
+    t = params.push.time if args.time is None else args.time
+    out: dict = {"direction_deg": direction, "push_time_s": t}
+    for mode, free in (("fixed", False), ("adaptive", True)):
+        bound = viability_bound(params, direction, t, free)
+        out[f"bound_{mode}_mps"] = bound.max_dv_mps
+        line = (
+            f"{mode:8s} bound {bound.max_dv_mps:.4f} m/s ({bound.status}, {bound.samples} samples)"
+        )
+        if not args.no_tolerance:
+            tol = push_tolerance(with_mode(params, mode), direction, t)
+            out[f"{mode}_max_dv_mps"] = tol.max_dv_mps
+            out[f"{mode}_percent_of_bound"] = 100 * tol.max_dv_mps / bound.max_dv_mps
+            line += (
+                f", tolerance {tol.max_dv_mps:.4f} m/s = {out[f'{mode}_percent_of_bound']:.1f} %"
+            )
+        print(line)
+    if args.json:
+        print(f"wrote {write_json(out, Path(args.json))}")
+    return 0
+
+
+def cmd_map(args: argparse.Namespace) -> int:
+    from walkopt.maps import run_map
+
+    params = _params(args)
+    controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    times = [float(t) for t in args.times.split(",")] if args.times else None
+    out = Path(args.out)
+    result = run_map(params, controllers, args.directions, times, not args.no_bound, out,
+                     args.workers, args.scheduler, _progress)  # fmt: skip
+    print((out / "map.md").read_text())
+    for f in result.get("figures", []):
+        print(f"wrote {f}")
+    print(f"wrote {out / 'map.csv'}")
+    if args.json:
+        print(f"wrote {write_json(result, Path(args.json))}")
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from walkopt.sweep_grid import run_sweep
+
+    params = _params(args)
+    controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    out = Path(args.out)
+    result = run_sweep(params, args.grid, controllers, _direction(args.direction), args.time,
+                       out, args.workers, args.scheduler, _progress)  # fmt: skip
+    print(result["table"])
+    for f in result["files"]:
+        print(f"wrote {f}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="walkopt", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -169,6 +238,47 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-tolerance", action="store_true", help="skip the push-tolerance bisection")
     common(p)
     p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("viability", help="the best push any controller could absorb, vs ours")
+    p.add_argument("--direction", default="lateral", help="lateral | diagonal | degrees")
+    p.add_argument("--time", type=float, default=None, help="push time [s] (default push.time)")
+    p.add_argument("--no-tolerance", action="store_true", help="only the bounds")
+    p.add_argument("--json", help="write the result here")
+    common(p)
+    p.set_defaults(func=cmd_viability)
+
+    def parallel(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+        p.add_argument(
+            "--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786"
+        )
+
+    p = sub.add_parser("map", help="push tolerance over directions x push times, vs the bound")
+    p.add_argument("--controllers", default="fixed,adaptive", help="fixed,adaptive[,nonlinear]")
+    p.add_argument("--directions", type=int, default=16)
+    p.add_argument(
+        "--times",
+        default=None,
+        help="push times [s], comma-separated (default: every sample of step 2)",
+    )
+    p.add_argument("--no-bound", action="store_true", help="skip the viability bounds")
+    p.add_argument("--out", default="out/map", help="folder (also holds the resumable results)")
+    p.add_argument("--json", help="write the map here")
+    common(p)
+    parallel(p)
+    p.set_defaults(func=cmd_map)
+
+    p = sub.add_parser("sweep", help="push tolerance over a grid of parameters")
+    p.add_argument(
+        "--grid", action="append", default=[], metavar="SECTION.KEY=V1,V2,...", required=True
+    )
+    p.add_argument("--controllers", default="fixed,adaptive")
+    p.add_argument("--direction", default="lateral", help="lateral | diagonal | degrees")
+    p.add_argument("--time", type=float, default=1.95, help="push time [s]")
+    p.add_argument("--out", default="out/sweep")
+    common(p)
+    parallel(p)
+    p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("bench", help="time every QP backend on the same closed-loop QPs")
     p.add_argument("--repeats", type=int, default=3)

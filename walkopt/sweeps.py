@@ -112,6 +112,12 @@ def run_points(
     if results_file is not None:
         results_file.parent.mkdir(parents=True, exist_ok=True)
     sink = open(results_file, "a") if results_file is not None else None  # noqa: SIM115
+    if (
+        sink is not None
+        and results_file.stat().st_size
+        and not results_file.read_bytes().endswith(b"\n")
+    ):
+        sink.write("\n")  # the last run was cut mid-line: start a fresh one
 
     def record(row: dict) -> None:
         done[row["key"]] = row
