@@ -84,3 +84,18 @@ def test_bad_sweep_input_is_one_line():
     out = subprocess.run([sys.executable, "-m", "walkopt.cli", "sweep", "--grid", "gamma"],
                          capture_output=True, text=True, timeout=300)  # fmt: skip
     assert out.returncode == 2 and "--grid" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_relaxed_variant_keeps_the_walk_and_nears_the_bound():
+    from walkopt.simulation.closed_loop import simulate
+    from walkopt.sweeps import controller_params
+
+    relaxed = controller_params(Params(), "relaxed")
+    assert relaxed.footsteps.relaxed_weight > 0
+    a, b = simulate(Params()), simulate(relaxed)
+    assert (a.states == b.states).all() and (a.footsteps == b.footsteps).all()  # unperturbed: same
+    bound = viability_bound(Params(), 90, 1.95, True).max_dv_mps
+    adaptive = push_tolerance(with_mode(Params(), "adaptive"), 90, 1.95).max_dv_mps
+    closer = push_tolerance(relaxed, 90, 1.95).max_dv_mps
+    assert adaptive < closer <= bound + 1e-9
+    assert closer >= 0.98 * bound

@@ -192,6 +192,9 @@ class FootstepParams:
         swing_speed: ``next`` ((30) on the next step only) or ``all`` (every step in the horizon).
         max_yaw_change: bound on |θ_j − θ_{j−1}|, the change of orientation from one step to the
             next (the relative yaw of the two feet) [rad]; nonlinear MPC only.
+        relaxed_weight: γ used after a detected push, for ``relax_steps`` touchdowns (0: never;
+            the paper's scheme). A push is detected when the measured CoM velocity differs from
+            the last plan's prediction by more than ``push_detection`` [m/s].
     """
 
     mode: str = "adaptive"
@@ -200,8 +203,15 @@ class FootstepParams:
     relative_y: tuple[float, float] = (0.15, 0.40)
     swing_speed: str = "next"
     max_yaw_change: float = 0.17
+    relaxed_weight: float = 0.0
+    relax_steps: int = 2
+    push_detection: float = 0.005
 
     def __post_init__(self) -> None:
+        _nonnegative("footsteps", "relaxed_weight", self.relaxed_weight)
+        _positive("footsteps", "push_detection", self.push_detection)
+        if not isinstance(self.relax_steps, int) or self.relax_steps < 1:
+            raise ConfigError("footsteps.relax_steps", self.relax_steps, "an integer >= 1")
         _choice("footsteps", "mode", self.mode, ("adaptive", "fixed", "nonlinear"))
         _nonnegative("footsteps", "max_yaw_change", self.max_yaw_change)
         _choice("footsteps", "com_reference", self.com_reference, ("reference", "actual"))

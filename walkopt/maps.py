@@ -17,7 +17,7 @@ import numpy as np  # noqa: E402
 from walkopt.config import Params  # noqa: E402
 from walkopt.sweeps import Point, cycle_push_times, map_points, run_points  # noqa: E402
 
-BOUND_OF = {"fixed": "bound-fixed", "adaptive": "bound-adaptive"}
+BOUND_OF = {"fixed": "bound-fixed", "adaptive": "bound-adaptive", "relaxed": "bound-adaptive"}
 
 
 def run_map(

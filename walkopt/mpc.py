@@ -7,6 +7,7 @@ free orientations (:class:`walkopt.nmpc.NonlinearMPC`) shares everything but the
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Sequence
 
@@ -50,6 +51,10 @@ class MPCBase:
     @property
     def footsteps_free(self) -> bool:
         return bool(self.formulation.footsteps_free)
+
+    def reset(self) -> None:
+        """Forget the previous ticks (warm start, fallback): call before a new run."""
+        self._last = None
 
     def initial_state(self) -> tuple[CoMState, FeetState]:
         """CoM at rest between the two starting feet, both feet on the ground."""
@@ -152,6 +157,29 @@ class WalkingMPC(MPCBase):
             solver or params.solver.name, qp.sparsity_out("H"), qp.sparsity_out("A")
         )
         self.last_qp: dict[str, ca.DM] | None = None
+        # The relaxing variant (footsteps.relaxed_weight > 0): the same formulation with a
+        # smaller γ, used for a few steps after a push; each keeps a constant Hessian.
+        f = params.footsteps
+        self._relaxed: tuple[Formulation, QPSolver] | None = None
+        if f.relaxed_weight > 0 and self.footsteps_free:
+            weights = dataclasses.replace(params.weights, footstep=f.relaxed_weight)
+            relaxed = Formulation(
+                dataclasses.replace(params, weights=weights), tuple(extra_constraints), True, False
+            )
+            self._relaxed = (relaxed, QPSolver(self.solver.name, relaxed.qp.sparsity_out("H"),
+                                               relaxed.qp.sparsity_out("A")))  # fmt: skip
+        self.reset()
+
+    def reset(self) -> None:
+        super().reset()
+        self._relax_until = -1  # relaxed while fewer footsteps than this have landed
+        self._predicted: tuple[int, np.ndarray] | None = None  # (k, CoM velocity (2,))
+        self._relaxed_now = False
+
+    @property
+    def relaxed_now(self) -> bool:
+        """Whether the last tick used the relaxed footstep weight."""
+        return self._relaxed_now
 
     def qp_data(self, k: int, state: CoMState, feet: FeetState) -> dict[str, ca.DM]:
         """H, g, A, lba, uba of the tick at sample ``k``."""
@@ -164,11 +192,24 @@ class WalkingMPC(MPCBase):
         :meth:`fallback`) and a status naming the solver's status and the fallback used.
         """
         start = time.perf_counter()
+        c = len(feet.positions) - 1
         values = self.schedule.parameters(k, state, feet)
-        qp = self.formulation.qp(**values)
+        formulation, solver = self.formulation, self.solver
+        if self._relaxed is not None:
+            velocity = np.array([state.x[1], state.y[1]])
+            if self._predicted is not None and self._predicted[0] == k:
+                error = np.max(np.abs(velocity - self._predicted[1]))
+                if error > self.params.footsteps.push_detection:
+                    self._relax_until = c + 1 + self.params.footsteps.relax_steps
+            if c + 1 < self._relax_until:
+                formulation, solver = self._relaxed
+        self._relaxed_now = formulation is not self.formulation
+        qp = formulation.qp(**values)
         self.last_qp = qp  # kept for benchmarks and QP export; no copy made
-        r = self.solver.solve(qp["H"], qp["g"], qp["A"], qp["lba"], qp["uba"])
-        return self.make_plan(k, len(feet.positions) - 1, values, r.x, r.success, r.status, start)
+        r = solver.solve(qp["H"], qp["g"], qp["A"], qp["lba"], qp["uba"])
+        plan = self.make_plan(k, c, values, r.x, r.success, r.status, start)
+        self._predicted = (k + 1, plan.com_velocity[0].copy())
+        return plan
 
 
 def make_mpc(

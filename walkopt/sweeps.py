@@ -24,7 +24,10 @@ from pathlib import Path
 from walkopt.config import Params
 from walkopt.exceptions import ConfigError
 
-CONTROLLERS = ("fixed", "adaptive", "nonlinear")
+CONTROLLERS = ("fixed", "adaptive", "relaxed", "nonlinear")
+# "relaxed": the adaptive scheme whose footstep weight drops to this γ for two steps after a
+# detected push (footsteps.relaxed_weight, unless the parameters already set one).
+RELAXED_WEIGHT = 1.0e4
 BOUNDS = {"bound-adaptive": True, "bound-fixed": False}  # name -> footsteps free
 
 
@@ -48,7 +51,6 @@ def evaluate(point: Point, base: dict) -> dict:
     """Compute one point with parameters ``base`` (``Params.to_dict()``) plus its overrides."""
     from walkopt.config import parse_override
     from walkopt.robustness import push_tolerance
-    from walkopt.scenarios import with_mode
     from walkopt.viability import viability_bound
 
     params = Params.from_dict(base)
@@ -59,10 +61,26 @@ def evaluate(point: Point, base: dict) -> dict:
         b = viability_bound(params, point.direction_deg, point.push_time, BOUNDS[point.kind])
         value, extra = b.max_dv_mps, {"status": b.status}
     else:
-        tol = push_tolerance(with_mode(params, point.kind), point.direction_deg, point.push_time)
+        tol = push_tolerance(
+            controller_params(params, point.kind), point.direction_deg, point.push_time
+        )
         value, extra = tol.max_dv_mps, {"fall_reason_above": tol.first_fall_reason}
     return {**asdict(point), "overrides": list(point.overrides), "key": point.key,
             "max_dv_mps": value, "seconds": time.perf_counter() - start, **extra}  # fmt: skip
+
+
+def controller_params(params: Params, kind: str) -> Params:
+    """``params`` for a controller of :data:`CONTROLLERS`."""
+    from dataclasses import replace
+
+    from walkopt.scenarios import with_mode
+
+    if kind != "relaxed":
+        return with_mode(params, kind)
+    p = with_mode(params, "adaptive")
+    if p.footsteps.relaxed_weight == 0:
+        p = replace(p, footsteps=replace(p.footsteps, relaxed_weight=RELAXED_WEIGHT))
+    return p
 
 
 def load_done(path: Path | None) -> dict[str, dict]:

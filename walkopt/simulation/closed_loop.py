@@ -85,6 +85,7 @@ def simulate(
     ``qp_log``, if given, receives each tick's QP data (H, g, A, lba, uba).
     """
     mpc = mpc or make_mpc(params, extra_constraints, solver)
+    mpc.reset()
     timing, model = mpc.timing, LIPM(params.robot.com_height, params.robot.gravity)
     T = timing.T
     n_sub = round(T / params.simulation.fine_step)
