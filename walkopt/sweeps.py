@@ -97,11 +97,12 @@ def load_done(path: Path | None) -> dict[str, dict]:
     return done
 
 
-def _progress_line(n_done: int, n_total: int, started: float) -> str:
+def _progress_line(n_done: int, n_total: int, n_new: int, started: float) -> str:
+    """A progress bar; the time left extrapolates from the ``n_new`` points computed this run."""
     elapsed = time.perf_counter() - started
     width = 30
     filled = int(width * n_done / max(n_total, 1))
-    eta = elapsed / n_done * (n_total - n_done) if n_done else float("nan")
+    eta = elapsed / n_new * (n_total - n_done) if n_new else float("nan")
     return f"[{'#' * filled}{'.' * (width - filled)}] {n_done}/{n_total} points, {elapsed:.0f} s, eta {eta:.0f} s"
 
 
@@ -137,12 +138,15 @@ def run_points(
     ):
         sink.write("\n")  # the last run was cut mid-line: start a fresh one
 
+    n_resumed = n_total - len(todo)
+
     def record(row: dict) -> None:
         done[row["key"]] = row
         if sink is not None:
             sink.write(json.dumps(row) + "\n")
             sink.flush()
-        say(_progress_line(len([p for p in points if p.key in done]), n_total, started))
+        n_done = len([p for p in points if p.key in done])
+        say(_progress_line(n_done, n_total, n_done - n_resumed, started))
 
     try:
         if len(done):
