@@ -60,3 +60,30 @@ def test_failure_is_a_status(qps):
         qp["H"], qp["g"], qp["A"], qp["lba"], qp["uba"]
     )
     assert not r.success and r.status
+
+
+def test_export_qps_roundtrip(tmp_path):
+    """The exported QPs, re-solved independently, give the exported solutions and active sets."""
+    import subprocess
+    import sys
+
+    from walkopt.export import active_set
+
+    out = subprocess.run(
+        [sys.executable, "-m", "walkopt.cli", "export-qps", "--scenario", "lateral-push",
+         "--out", str(tmp_path / "q.npz")],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    d = np.load(tmp_path / "q.npz")
+    assert d["H"].shape == (111, 34, 34) and d["A"].shape == (111, 36, 34)
+    import casadi as ca
+
+    s = QPSolver("daqp", ca.Sparsity.dense(34, 34), ca.Sparsity.dense(36, 34))
+    for k in range(0, 111, 10):
+        r = s.solve(d["H"][k], d["g"][k], d["A"][k], d["lba"][k], d["uba"][k])
+        np.testing.assert_allclose(r.x, d["x"][k], atol=1e-6)
+        np.testing.assert_array_equal(
+            active_set(d["A"][k] @ d["x"][k], d["lba"][k], d["uba"][k]), d["active"][k]
+        )
+    assert (d["active"] != 0).any()

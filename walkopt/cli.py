@@ -1,5 +1,5 @@
-"""Command line: ``walkopt simulate | push-tolerance | compare | viability | map | sweep | bench | demo |
-view``. Errors are one line, exit status 2."""
+"""Command line: ``walkopt simulate | push-tolerance | compare | viability | map | sweep | export-qps |
+bench | demo | view``. Errors are one line, exit status 2."""
 
 from __future__ import annotations
 
@@ -204,6 +204,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export_qps(args: argparse.Namespace) -> int:
+    from walkopt.export import export_qps
+
+    info = export_qps(_params(args), args.scenario, Path(args.out))
+    print(
+        f"wrote {info['path']}: {info['ticks']} QPs, {info['variables']} variables, {info['rows']} rows"
+    )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="walkopt", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -279,6 +289,12 @@ def build_parser() -> argparse.ArgumentParser:
     common(p)
     parallel(p)
     p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("export-qps", help="every tick's QP, solution and active set, as .npz")
+    p.add_argument("--scenario", default="lateral-push", help=" | ".join(SCENARIOS))
+    p.add_argument("--out", required=True, help="FILE.npz")
+    common(p)
+    p.set_defaults(func=cmd_export_qps)
 
     p = sub.add_parser("bench", help="time every QP backend on the same closed-loop QPs")
     p.add_argument("--repeats", type=int, default=3)

@@ -77,12 +77,14 @@ def simulate(
     mpc: MPCBase | None = None,
     solver: str | None = None,
     qp_log: list | None = None,
+    plan_log: list | None = None,
 ) -> SimulationResult:
     """Run the whole walk of ``params`` in closed loop, with an optional push.
 
     Stops early at the first solver failure or when the CoM is farther than
     ``simulation.fall_distance`` from every support foot; both are recorded, not raised.
-    ``qp_log``, if given, receives each tick's QP data (H, g, A, lba, uba).
+    ``qp_log``, if given, receives each tick's QP data (H, g, A, lba, uba); ``plan_log`` each
+    tick's :class:`~walkopt.plan.Plan`.
     """
     mpc = mpc or make_mpc(params, extra_constraints, solver)
     mpc.reset()
@@ -104,6 +106,8 @@ def simulate(
         plan = mpc.solve(k, CoMState(x[:, 0], x[:, 1]), feet)
         if qp_log is not None:
             qp_log.append(mpc.last_qp)
+        if plan_log is not None:
+            plan_log.append(plan)
         solve_times.append(plan.solve_time_s)
         statuses.append(plan.status)
         if not plan.success:
