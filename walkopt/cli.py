@@ -42,6 +42,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         raise ConfigError(
             "--scenario", "walk", "lateral-push | diagonal-push with --push-dv/--push-mass-ratio"
         )
+    if args.backend is not None:
+        params = params.with_overrides({"solver.backend": args.backend})
     if args.push_dv is not None:
         params = params.with_overrides({"push.dv": args.push_dv, "push.mass_ratio": 0.0})
     if args.push_mass_ratio is not None:
@@ -227,6 +229,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="run one scenario in closed loop")
     p.add_argument("--scenario", default="walk", help=" | ".join(SCENARIOS))
     p.add_argument("--footsteps", choices=["adaptive", "fixed", "nonlinear"], default=None)
+    p.add_argument(
+        "--backend", choices=["casadi", "c"], default=None, help="c: the generated C MPC"
+    )
     p.add_argument("--push-dv", type=float, default=None, help="push magnitude [m/s]")
     p.add_argument("--push-mass-ratio", type=float, default=None, help="ball mass / robot mass")
     p.add_argument("--out", help="folder for plots and CSV files")

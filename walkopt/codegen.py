@@ -88,7 +88,7 @@ def generate(
     source = out / "walkopt_qp_data.c"
     source.write_text(
         "/* walkopt: CasADi's generated functions leave some work arguments unused. */\n"
-        "#if defined(__GNUC__)\n#pragma GCC diagnostic ignored \"-Wunused-parameter\"\n#endif\n"
+        '#if defined(__GNUC__)\n#pragma GCC diagnostic ignored "-Wunused-parameter"\n#endif\n'
         + source.read_text()
     )
 

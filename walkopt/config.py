@@ -250,13 +250,16 @@ class PushParams:
 
 @dataclass(frozen=True)
 class SolverParams:
-    """QP solver backend, by name (CasADi ``conic`` plugin)."""
+    """QP solver of the linear MPC: ``name``, a CasADi ``conic`` plugin, with ``backend = "casadi"``;
+    or ``backend = "c"``: the generated C MPC (walkopt codegen) with walkopt's own solver."""
 
     name: str = "qpoases"
+    backend: str = "casadi"
 
     def __post_init__(self) -> None:
         if self.name not in SOLVERS:
             raise UnknownNameError("solver", self.name, list(SOLVERS))
+        _choice("solver", "backend", self.backend, ("casadi", "c"))
 
 
 @dataclass(frozen=True)

@@ -222,4 +222,8 @@ def make_mpc(
         from walkopt.nmpc import NonlinearMPC
 
         return NonlinearMPC(params, extra_constraints, solver)
+    if params.solver.backend == "c":
+        from walkopt.cmpc import CMPC
+
+        return CMPC(params, extra_constraints)
     return WalkingMPC(params, extra_constraints, solver)
