@@ -1,5 +1,5 @@
-"""Command line: ``walkopt simulate | push-tolerance | compare | viability | map | sweep | export-qps |
-bench | demo | view``. Errors are one line, exit status 2."""
+"""Command line: ``walkopt simulate | push-tolerance | compare | viability | map | sweep | codegen |
+export-qps | bench | demo | view``. Errors are one line, exit status 2."""
 
 from __future__ import annotations
 
@@ -216,6 +216,14 @@ def cmd_export_qps(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_codegen(args: argparse.Namespace) -> int:
+    from walkopt.codegen import generate
+
+    out = generate(Path(args.out), _params(args))
+    print(f"wrote {out}: `make -C {out} run` builds and runs the C closed loop (C99 + libm)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="walkopt", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -294,6 +302,11 @@ def build_parser() -> argparse.ArgumentParser:
     common(p)
     parallel(p)
     p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("codegen", help="generate the standalone C MPC (make / CMake, C99 + libm)")
+    p.add_argument("--out", required=True, help="folder to write")
+    common(p)
+    p.set_defaults(func=cmd_codegen)
 
     p = sub.add_parser("export-qps", help="every tick's QP, solution and active set, as .npz")
     p.add_argument("--scenario", default="lateral-push", help=" | ".join(SCENARIOS))

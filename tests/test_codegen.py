@@ -1,0 +1,157 @@
+"""The generated C MPC: strict C99 build, CMake build, sanitizers, closed loop equal to the CasADi
+path, input checks and status codes, and a property test against qpOASES."""
+
+import functools
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from walkopt.cmpc import CMPC
+from walkopt.config import Params, load_params
+from walkopt.constraints import constraint_set
+from walkopt.gait.schedule import FeetState
+from walkopt.model.dynamics import CoMState
+from walkopt.mpc import WalkingMPC
+from walkopt.scenarios import PAPER_SCENARIOS, get_scenario, scenario_push
+from walkopt.simulation.closed_loop import simulate
+
+STRICT = "-std=c99 -Wall -Wextra -Werror -pedantic"
+
+
+@pytest.fixture(scope="module")
+def generated(tmp_path_factory):
+    out = tmp_path_factory.mktemp("gen")
+    r = subprocess.run([sys.executable, "-m", "walkopt.cli", "codegen", "--out", str(out)],
+                       capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+def _csv(text):
+    head, _, tail = text.partition("footstep,x_m,y_m,yaw_rad\n")
+    ticks = np.array([[float(v) for v in line.split(",")] for line in head.splitlines()[1:]])
+    steps = np.array([[float(v) for v in line.split(",")] for line in tail.splitlines()])
+    return ticks, steps
+
+
+def test_strict_build_and_run_matches_python(generated):
+    r = subprocess.run(["make", "-s", "-C", str(generated), "run", f"CFLAGS={STRICT} -O2"],
+                       capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    ticks, steps = _csv(r.stdout[r.stdout.index("time_s") :].split("make:")[0])
+    py = simulate(Params())
+    assert len(ticks) == py.ticks and np.all(ticks[:, -1] == 0)
+    np.testing.assert_allclose(ticks[:, 1], py.states[:-1, 0, 0], atol=1e-8)
+    np.testing.assert_allclose(ticks[:, 2], py.states[:-1, 0, 1], atol=1e-8)
+    np.testing.assert_allclose(ticks[:, 5:7], py.jerks, atol=1e-7)
+    np.testing.assert_allclose(steps[:, 1:3], py.footsteps, atol=1e-8)
+
+
+def test_cmake_build(generated, tmp_path):
+    build = tmp_path / "build"
+    for cmd in (["cmake", "-S", str(generated), "-B", str(build), f"-DCMAKE_C_FLAGS={STRICT}"],
+                ["cmake", "--build", str(build)]):  # fmt: skip
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stdout + r.stderr
+    r = subprocess.run([str(build / "walkopt_main")], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "footstep,x_m" in r.stdout
+
+
+def test_sanitizers_find_nothing(generated, tmp_path):
+    exe = tmp_path / "walkopt_asan"
+    flags = [*STRICT.split(), "-O1", "-g", "-fsanitize=address,undefined", "-fno-omit-frame-pointer",
+             "-fno-sanitize-recover=all"]  # fmt: skip
+    srcs = [str(generated / f) for f in ("main.c", "walkopt_lmpc.c", "walkopt_qp_data.c", "wqp.c")]
+    r = subprocess.run(["cc", *flags, "-o", str(exe), *srcs, "-lm"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    env = dict(
+        os.environ,
+        ASAN_OPTIONS="detect_leaks=1:abort_on_error=1",
+        UBSAN_OPTIONS="print_stacktrace=1",
+    )
+    r = subprocess.run([str(exe)], capture_output=True, text=True, timeout=600, env=env)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "runtime error" not in r.stderr and "AddressSanitizer" not in r.stderr
+
+
+@pytest.mark.parametrize("scenario", PAPER_SCENARIOS)
+def test_c_closed_loop_equals_casadi(scenario):
+    p, pc = Params(), load_params(overrides=["solver.backend=c"])
+    push = scenario_push(get_scenario(scenario), p)
+    a, b = simulate(p, push), simulate(pc, push)
+    assert b.failure is None and a.ticks == b.ticks
+    assert np.abs(a.jerks - b.jerks).max() < 1e-8
+    assert np.abs(a.footsteps - b.footsteps).max() < 1e-8
+
+
+@functools.cache
+def _cmpc():
+    return CMPC(Params())
+
+
+def _tick_input(k=20):
+    mpc = _cmpc()
+    r = simulate(Params())
+    c = mpc.timing.known(k)
+    feet = FeetState(r.footsteps[: c + 1], r.theta[: c + 1], r.fine_swing[k * 20])
+    return mpc, CoMState(r.states[k][:, 0], r.states[k][:, 1]), feet, k
+
+
+def test_bad_inputs_are_status_codes():
+    mpc, state, feet, k = _tick_input()
+    assert mpc.step(k, state, feet)[0] == 0
+    nan = CoMState.__new__(CoMState)
+    object.__setattr__(nan, "x", np.array([np.nan, 0, 0]))
+    object.__setattr__(nan, "y", state.y)
+    assert mpc.step(k, nan, feet)[0] == 3
+    assert mpc.step(10_000, state, feet)[0] == 3  # time outside the gait
+    assert mpc.step(-1, state, feet)[0] == 3
+    wrong = FeetState(feet.positions[:-1], feet.theta[:-1], feet.swing_position)
+    assert mpc.step(k, state, wrong)[0] == 3  # landed feet inconsistent with the gait
+    assert mpc.lib.walkopt_lmpc_step(None, None, None) == 3  # null pointers
+    assert mpc.lib.walkopt_lmpc_init(None) == 3
+
+
+def test_infeasible_is_reported_with_a_defined_command():
+    impossible = constraint_set("impossible", lambda h: (h.footsteps[0, 1], 5.0, 6.0))
+    mpc = CMPC(Params(), [impossible])
+    com, feet = mpc.initial_state()
+    status, u, fallback = mpc.step(0, com, feet)
+    assert status == 1 and fallback == 1 and np.all(np.isfinite(u))
+    assert np.all(u[: mpc.formulation.N] == 0)  # no previous plan: zero jerk, reference steps
+
+
+def test_two_workspaces_are_independent():
+    a, b = CMPC(Params()), CMPC(Params())
+    mpc, state, feet, k = _tick_input()
+    ua = a.step(k, state, feet)[1]
+    b.step(k + 1 if k + 1 < 30 else k, state, feet)  # b does something else in between
+    assert np.array_equal(a.step(k, state, feet)[1], ua)
+
+
+@settings(max_examples=40, deadline=None)
+@given(k=st.integers(0, 110), dvx=st.floats(-0.2, 0.2), dvy=st.floats(-0.2, 0.2))
+def test_property_c_solution_is_feasible_and_optimal(k, dvx, dvy):
+    mpc = _cmpc()
+    py = WalkingMPC(Params())
+    r = simulate(Params())
+    c = mpc.timing.known(k)
+    x = r.states[k].copy()
+    x[1] += [dvx, dvy]
+    feet = FeetState(
+        r.footsteps[: c + 1], r.theta[: c + 1], r.fine_swing[min(k * 20, len(r.fine_swing) - 1)]
+    )
+    state = CoMState(x[:, 0], x[:, 1])
+    mpc.reset()
+    status, u, _ = mpc.step(k, state, feet)
+    assert status == 0
+    qp = {n: np.array(v) for n, v in py.qp_data(k, state, feet).items()}
+    Au = qp["A"] @ u
+    assert np.all(Au >= qp["lba"].ravel() - 1e-9) and np.all(Au <= qp["uba"].ravel() + 1e-9)
+    ref = py.solve(k, state, feet).decision
+    assert np.abs(u - ref).max() < 1e-8
