@@ -107,7 +107,17 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from walkopt.bench import bench_table, nonlinear_table, run_bench, run_nonlinear_bench
+    from walkopt.bench import (
+        _record_ticks,
+        bench_table,
+        c_table,
+        nonlinear_table,
+        plot_horizons,
+        run_bench,
+        run_c_bench,
+        run_nonlinear_bench,
+        run_python_peers,
+    )
 
     _progress("timing every QP backend on the closed-loop QPs of the three scenarios:")
     result = run_bench(_params(args), args.repeats, _progress)
@@ -115,6 +125,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
     _progress("nonlinear MPC, closed loop on the turning scenarios:")
     result["nonlinear"] = run_nonlinear_bench(_progress)
     print(nonlinear_table(result["nonlinear"]))
+    horizons = tuple(int(n) for n in args.horizons.split(","))
+    _progress("generated C MPC in a C loop, and DAQP / quadprog on the same QPs:")
+    result["c"] = run_c_bench(_params(args), horizons, args.c_repeats, args.cflags, _progress)
+    _, _, _, qps = _record_ticks(_params(args))
+    result["peers"] = run_python_peers(qps, 2, 30)
+    print(c_table(result["c"], result["peers"]))
+    if args.plot:
+        print(f"wrote {plot_horizons(result['c'], Path(args.plot))}")
     if args.json:
         print(f"wrote {write_json(result, Path(args.json))}")
     return 0
@@ -316,6 +334,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="time every QP backend on the same closed-loop QPs")
     p.add_argument("--repeats", type=int, default=3)
+    p.add_argument(
+        "--horizons", default="15,30,60,100", help="N of the C MPC timing (100 builds ~5 min)"
+    )
+    p.add_argument("--c-repeats", type=int, default=20, help="replays of the tick sequence in C")
+    p.add_argument("--cflags", default="-std=c99 -O2", help="compiler flags of the timed C code")
+    p.add_argument("--plot", default=None, help="PNG of the C time against N")
     p.add_argument("--json", help="write the result here")
     common(p)
     p.set_defaults(func=cmd_bench)
