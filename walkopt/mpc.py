@@ -181,6 +181,15 @@ class WalkingMPC(MPCBase):
         """Whether the last tick used the relaxed footstep weight."""
         return self._relaxed_now
 
+    def generate_c(self, out: str) -> str:
+        """Write the standalone C MPC of this controller (its user constraint sets included) to
+        the folder ``out`` (see :func:`walkopt.codegen.generate`); returns the folder."""
+        from pathlib import Path
+
+        from walkopt.codegen import generate
+
+        return str(generate(Path(out), self.params, self.extra_constraints))
+
     def qp_data(self, k: int, state: CoMState, feet: FeetState) -> dict[str, ca.DM]:
         """H, g, A, lba, uba of the tick at sample ``k``."""
         return self.formulation.qp(**self.schedule.parameters(k, state, feet))
