@@ -155,3 +155,31 @@ def test_property_c_solution_is_feasible_and_optimal(k, dvx, dvy):
     assert np.all(Au >= qp["lba"].ravel() - 1e-9) and np.all(Au <= qp["uba"].ravel() + 1e-9)
     ref = py.solve(k, state, feet).decision
     assert np.abs(u - ref).max() < 1e-8
+
+
+def test_user_constraint_reaches_the_c_code():
+    """A user constraint set flows through the Function into the generated C: same plan."""
+    line = constraint_set("right_foot_line", lambda h: (h.footsteps[0, 1], -0.08, 10.0))
+    c = simulate(Params(), mpc=CMPC(Params(), [line]))
+    py = simulate(Params(), extra_constraints=[line])
+    assert c.footsteps[2::2, 1].min() >= -0.08 - 1e-9
+    assert np.abs(c.footsteps - py.footsteps).max() < 1e-8
+
+
+def test_cpp_compiler_accepts_the_header(generated, tmp_path):
+    src = tmp_path / "use.cpp"
+    src.write_text(
+        '#include "walkopt_lmpc.h"\nint main() { walkopt_lmpc_workspace ws; return walkopt_lmpc_init(&ws); }\n'
+    )
+    srcs = [str(generated / f) for f in ("walkopt_lmpc.c", "walkopt_qp_data.c", "wqp.c")]
+    objs = []
+    for s in srcs:
+        o = tmp_path / (os.path.basename(s) + ".o")
+        subprocess.run(
+            ["cc", "-std=c99", "-O1", "-c", s, "-o", str(o), f"-I{generated}"], check=True
+        )
+        objs.append(str(o))
+    r = subprocess.run(["c++", "-Wall", "-Werror", f"-I{generated}", str(src), *objs, "-o", str(tmp_path / "use"), "-lm"],
+                       capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert subprocess.run([str(tmp_path / "use")]).returncode == 0

@@ -19,6 +19,10 @@
 
 #include <stddef.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define WQP_SOLVED 0
 #define WQP_INFEASIBLE 1
 #define WQP_MAX_ITER 2
@@ -58,5 +62,9 @@ int wqp_init(wqp_work *w, int n, int m, double *doubles, int *ints);
 /* Solve; x (n) receives the solution (or the last iterate with a non-zero status).
  * warm: n_warm constraint numbers to try first (may be NULL). Returns a WQP_* status. */
 int wqp_solve(const wqp_qp *qp, wqp_work *w, const int *warm, int n_warm, double *x);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

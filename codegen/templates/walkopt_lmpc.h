@@ -17,6 +17,10 @@
 #include "walkopt_tables.h"
 #include "wqp.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define WALKOPT_OK 0          /* solved */
 #define WALKOPT_INFEASIBLE 1  /* the QP has no solution: out holds the fallback */
 #define WALKOPT_MAX_ITER 2    /* iteration limit: out holds the fallback */
@@ -65,5 +69,9 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
 
 /* sizeof(walkopt_lmpc_workspace), for callers that allocate it themselves (e.g. Python). */
 unsigned long walkopt_lmpc_workspace_size(void);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif
