@@ -128,7 +128,7 @@ static int is_active(const wqp_work *w, int c) {
  * violated (scaled by the row norm). Returns -1 when x is feasible. */
 static int choose(const wqp_qp *qp, wqp_work *w, const int *warm, int n_warm, int *next_warm,
                   const double *x) {
-    int best = -1, c;
+    int best = -1, c, i;
     double worst = 0.0;
     while (*next_warm < n_warm) {
         c = warm[(*next_warm)++];
@@ -137,13 +137,25 @@ static int choose(const wqp_qp *qp, wqp_work *w, const int *warm, int n_warm, in
         if (normal_dot(qp, c, x) - bound_of(qp, c) < -w->tol * (1.0 + fabs(bound_of(qp, c))))
             return c;
     }
-    for (c = 0; c < 2 * qp->m; ++c) {
-        double b = bound_of(qp, c), s;
-        if (!isfinite(b) || is_active(w, c)) continue;
-        s = normal_dot(qp, c, x) - b;
-        if (s < -w->tol * (1.0 + fabs(b)) && s / w->rownorm[c / 2] < worst) {
-            worst = s / w->rownorm[c / 2];
-            best = c;
+    for (i = 0; i < qp->m; ++i) { /* one dot product per row serves both of its sides */
+        const double *a = qp->A + (size_t)i * (size_t)qp->n;
+        double ax = 0.0, lo = qp->lb[i], up = qp->ub[i], s;
+        int j;
+        if (!isfinite(lo) && !isfinite(up)) continue;
+        for (j = 0; j < qp->n; ++j) ax += a[j] * x[j];
+        if (isfinite(lo) && !is_active(w, 2 * i)) {
+            s = ax - lo;
+            if (s < -w->tol * (1.0 + fabs(lo)) && s / w->rownorm[i] < worst) {
+                worst = s / w->rownorm[i];
+                best = 2 * i;
+            }
+        }
+        if (isfinite(up) && !is_active(w, 2 * i + 1)) {
+            s = up - ax;
+            if (s < -w->tol * (1.0 + fabs(up)) && s / w->rownorm[i] < worst) {
+                worst = s / w->rownorm[i];
+                best = 2 * i + 1;
+            }
         }
     }
     return best;
