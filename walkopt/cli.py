@@ -127,9 +127,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
     print(nonlinear_table(result["nonlinear"]))
     horizons = tuple(int(n) for n in args.horizons.split(","))
     _progress("generated C MPC in a C loop, and DAQP / quadprog on the same QPs:")
-    result["c"] = run_c_bench(_params(args), horizons, args.c_repeats, args.cflags, _progress)
+    # The peers are timed right after our N = 15 (the QPs they share), before the larger builds.
+    first, rest = horizons[:1], horizons[1:]
+    result["c"] = run_c_bench(_params(args), first, args.c_repeats, args.cflags, _progress)
     _, _, _, qps = _record_ticks(_params(args))
     result["peers"] = run_python_peers(qps, 2, 30)
+    if rest:
+        more = run_c_bench(_params(args), rest, args.c_repeats, args.cflags, _progress)
+        result["c"]["horizons"].update(more["horizons"])
     print(c_table(result["c"], result["peers"]))
     if args.plot:
         print(f"wrote {plot_horizons(result['c'], Path(args.plot))}")
