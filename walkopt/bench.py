@@ -197,7 +197,7 @@ def run_c_bench(
         lib = build(p, flags=flags + " -Wall -Wextra -pedantic")
         directory = lib.parent
         exe = directory / "bench_lmpc"
-        subprocess.run(["cc", *flags.split(), f"-I{directory}", str(ROOT / "harness" / "bench_lmpc.c"),
+        subprocess.run(["cc", *flags.split(), f"-I{directory}", f"-I{ROOT / 'harness'}", str(ROOT / "harness" / "bench_lmpc.c"),
                         *(str(directory / f) for f in ("walkopt_lmpc.c", "walkopt_qp_data.c", "wqp.c")),
                         "-o", str(exe), "-lm"], check=True, capture_output=True)  # fmt: skip
         reference, ticks, solutions, _ = _record_ticks(p)

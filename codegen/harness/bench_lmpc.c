@@ -13,7 +13,7 @@
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
 #include <stdlib.h>
-#include <time.h>
+#include "harness_timing.h"
 
 #include "walkopt_lmpc.h"
 
@@ -21,17 +21,6 @@ typedef struct {
     walkopt_lmpc_input in;
     double landed[WALKOPT_N_FOOTSTEPS * 3];
 } tick;
-
-static double now(void) {
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-static int cmp(const void *a, const void *b) {
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
 
 int main(int argc, char **argv) {
     static walkopt_lmpc_workspace ws;

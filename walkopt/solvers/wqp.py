@@ -160,6 +160,6 @@ def build_harness(out: Path, flags: tuple[str, ...] = ("-O2",)) -> Path:
     if compiler is None:
         raise ConfigError("solver.name", "wqp", "a C compiler (cc) on the PATH")
     cmd = [compiler, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", *flags,
-           f"-I{SOURCE_DIR}", str(HARNESS), str(SOURCE_DIR / "wqp.c"), "-o", str(out), "-lm"]  # fmt: skip
+           f"-I{SOURCE_DIR}", f"-I{HARNESS.parent}", str(HARNESS), str(SOURCE_DIR / "wqp.c"), "-o", str(out), "-lm"]  # fmt: skip
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     return out

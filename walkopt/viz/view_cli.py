@@ -145,14 +145,9 @@ def add_view_parser(subparsers) -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m walkopt.viz.view_cli view ...``: the same command outside ``walkopt``."""
-    parser = argparse.ArgumentParser(prog="walkopt")
-    add_view_parser(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except WalkoptError as e:
-        print(f"walkopt: error: {e}", file=sys.stderr)
-        return 2
+    from walkopt.cli import main as walkopt_main
+
+    return walkopt_main(argv)
 
 
 if __name__ == "__main__":
