@@ -11,7 +11,7 @@ import platform
 import tempfile
 import time
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -23,24 +23,58 @@ from walkopt.simulation.closed_loop import simulate
 from walkopt.solvers import QPSolver
 
 
-def closed_loop_qps(params: Params) -> tuple[WalkingMPC, list[dict], list[float]]:
-    """(mpc, QPs of every tick of the three scenarios, full tick times [s])."""
+@dataclass(frozen=True)
+class Recording:
+    """Every tick of the paper's three scenarios in closed loop (adaptive footsteps, CasADi path).
+
+    Attributes:
+        mpc: the MPC that ran them.
+        reference: (n, 3) reference footsteps (x, y, yaw), padding included.
+        ticks: per tick, the C MPC's inputs (sample, CoM x (3,), CoM y (3,), swing (2,),
+            landed footsteps (c + 1, 3)).
+        solutions: per tick, the decision vector u (n_variables,).
+        qps: per tick, the QP data (H, g, A, lba, uba).
+        tick_times: per tick, the full Python tick time [s].
+    """
+
+    mpc: WalkingMPC
+    reference: np.ndarray
+    ticks: list[tuple]
+    solutions: list[np.ndarray]
+    qps: list[dict]
+    tick_times: list[float]
+
+
+def record_ticks(params: Params) -> Recording:
+    """Run the paper's three scenarios once and keep every tick (the benchmarks' QP sequence)."""
     mpc = WalkingMPC(params)
-    qps: list[dict] = []
-    ticks: list[float] = []
+    ticks, solutions, qps, times = [], [], [], []
+    n_sub = round(params.gait.sampling_period / params.simulation.fine_step)
     for name in PAPER_SCENARIOS:
-        r = simulate(params, scenario_push(get_scenario(name), params), mpc=mpc, qp_log=qps)
-        ticks += r.solve_times.tolist()
-    return mpc, qps, ticks
+        plans: list = []
+        push = scenario_push(get_scenario(name), params)
+        r = simulate(params, push, mpc=mpc, qp_log=qps, plan_log=plans)
+        times += r.solve_times.tolist()
+        for k in range(r.ticks):
+            c = mpc.timing.known(k)
+            landed = np.column_stack([r.footsteps[: c + 1], r.theta[: c + 1]])
+            swing = r.fine_swing[min(k * n_sub, len(r.fine_swing) - 1)]
+            ticks.append((k, r.states[k][:, 0], r.states[k][:, 1], swing, landed))
+            solutions.append(plans[k].decision)
+    reference = np.column_stack([mpc.reference.positions, mpc.reference.theta])
+    return Recording(mpc, reference, ticks, solutions, qps, times)
 
 
 def run_bench(
-    params: Params | None = None, repeats: int = 3, progress: Callable[[str], None] = print
+    params: Params | None = None,
+    repeats: int = 3,
+    progress: Callable[[str], None] = print,
+    recording: Recording | None = None,
 ) -> dict:
     """Time each backend ``repeats`` times over the sequence; best of the repeats per QP."""
-    params = params or Params()
-    mpc, qps, ticks = closed_loop_qps(params)
-    f = mpc.formulation
+    recording = recording or record_ticks(params or Params())
+    qps, ticks = recording.qps, recording.tick_times
+    f = recording.mpc.formulation
     reference = None
     rows = {}
     for name in SOLVERS:
@@ -143,27 +177,6 @@ def bench_table(result: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _record_ticks(params: Params) -> tuple[np.ndarray, list[tuple], list[np.ndarray], list[dict]]:
-    """(reference (n, 3), per-tick C inputs, per-tick CasADi solutions, per-tick QPs) of the
-    paper's three scenarios, adaptive footsteps."""
-    mpc = WalkingMPC(params)
-    ticks, solutions, qps = [], [], []
-    n_sub = round(params.gait.sampling_period / params.simulation.fine_step)
-    for name in PAPER_SCENARIOS:
-        plans: list = []
-        r = simulate(
-            params, scenario_push(get_scenario(name), params), mpc=mpc, qp_log=qps, plan_log=plans
-        )
-        for k in range(r.ticks):
-            c = mpc.timing.known(k)
-            landed = np.column_stack([r.footsteps[: c + 1], r.theta[: c + 1]])
-            swing = r.fine_swing[min(k * n_sub, len(r.fine_swing) - 1)]
-            ticks.append((k, r.states[k][:, 0], r.states[k][:, 1], swing, landed))
-            solutions.append(plans[k].decision)
-    reference = np.column_stack([mpc.reference.positions, mpc.reference.theta])
-    return reference, ticks, solutions, qps
-
-
 def _write_ticks(path: Path, reference: np.ndarray, ticks: list[tuple]) -> None:
     parts = [
         np.array([len(reference), len(ticks)], dtype=np.int32).tobytes(),
@@ -200,7 +213,8 @@ def run_c_bench(
         subprocess.run(["cc", *flags.split(), f"-I{directory}", f"-I{ROOT / 'harness'}", str(ROOT / "harness" / "bench_lmpc.c"),
                         *(str(directory / f) for f in ("walkopt_lmpc.c", "walkopt_qp_data.c", "wqp.c")),
                         "-o", str(exe), "-lm"], check=True, capture_output=True)  # fmt: skip
-        reference, ticks, solutions, _ = _record_ticks(p)
+        rec = record_ticks(p)
+        reference, ticks, solutions = rec.reference, rec.ticks, rec.solutions
         with tempfile.TemporaryDirectory() as tmp:
             inp, outp = Path(tmp) / "ticks.bin", Path(tmp) / "out.bin"
             _write_ticks(inp, reference, ticks)
@@ -229,7 +243,7 @@ def run_c_bench(
     return {"horizons": rows, "flags": flags}
 
 
-def run_python_peers(qps: list[dict], rows_per_sample: int, cop_rows: int) -> dict:
+def run_python_peers(recording: Recording) -> dict:
     """DAQP 0.11 (its Python package) and quadprog on the same QPs.
 
     DAQP is timed two ways: the wall time of the Python call, and its own C-level time
@@ -240,6 +254,8 @@ def run_python_peers(qps: list[dict], rows_per_sample: int, cop_rows: int) -> di
     import daqp
     import quadprog
 
+    f = recording.mpc.formulation
+    rows_per_sample, cop_rows = f.sole.n_rows, f.rows["cop"].stop
     big = 1e30
     names = (
         "daqp cold (python call)",
@@ -249,7 +265,7 @@ def run_python_peers(qps: list[dict], rows_per_sample: int, cop_rows: int) -> di
     )
     times: dict[str, list[float]] = {n: [] for n in names}
     sense_prev = None
-    for qp in qps:
+    for qp in recording.qps:
         H = np.array(qp["H"])
         g = np.array(qp["g"]).ravel()
         A = np.array(qp["A"])

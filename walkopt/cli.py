@@ -108,11 +108,11 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from walkopt.bench import (
-        _record_ticks,
         bench_table,
         c_table,
         nonlinear_table,
         plot_horizons,
+        record_ticks,
         run_bench,
         run_c_bench,
         run_nonlinear_bench,
@@ -120,7 +120,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     )
 
     _progress("timing every QP backend on the closed-loop QPs of the three scenarios:")
-    result = run_bench(_params(args), args.repeats, _progress)
+    recording = record_ticks(_params(args))  # the QP sequence every peer and backend shares
+    result = run_bench(_params(args), args.repeats, _progress, recording)
     print(bench_table(result))
     _progress("nonlinear MPC, closed loop on the turning scenarios:")
     result["nonlinear"] = run_nonlinear_bench(_progress)
@@ -130,8 +131,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     # The peers are timed right after our N = 15 (the QPs they share), before the larger builds.
     first, rest = horizons[:1], horizons[1:]
     result["c"] = run_c_bench(_params(args), first, args.c_repeats, args.cflags, _progress)
-    _, _, _, qps = _record_ticks(_params(args))
-    result["peers"] = run_python_peers(qps, 2, 30)
+    result["peers"] = run_python_peers(recording)
     if rest:
         more = run_c_bench(_params(args), rest, args.c_repeats, args.cflags, _progress)
         result["c"]["horizons"].update(more["horizons"])

@@ -56,14 +56,19 @@ class _Work(ctypes.Structure):
     ]
 
 
+def _compiler() -> str:
+    compiler = shutil.which("cc") or shutil.which("gcc")
+    if compiler is None:
+        raise ConfigError("solver.name", "wqp", "a C compiler (cc) on the PATH")
+    return compiler
+
+
 def build_library(flags: tuple[str, ...] = ("-O2",)) -> Path:
     """Compile ``wqp.c`` into a shared library (cached by source hash and flags)."""
     source = SOURCE_DIR / "wqp.c"
     if not source.is_file():
         raise ConfigError("solver.name", "wqp", f"a source checkout with {source}")
-    compiler = shutil.which("cc") or shutil.which("gcc")
-    if compiler is None:
-        raise ConfigError("solver.name", "wqp", "a C compiler (cc) on the PATH")
+    compiler = _compiler()
     digest = hashlib.sha256(
         source.read_bytes() + (SOURCE_DIR / "wqp.h").read_bytes() + " ".join(flags).encode()
     ).hexdigest()[:16]
@@ -156,9 +161,7 @@ def read_harness_output(
 
 def build_harness(out: Path, flags: tuple[str, ...] = ("-O2",)) -> Path:
     """Compile the harness with ``flags`` (e.g. sanitizers) into ``out``; returns the binary."""
-    compiler = shutil.which("cc") or shutil.which("gcc")
-    if compiler is None:
-        raise ConfigError("solver.name", "wqp", "a C compiler (cc) on the PATH")
+    compiler = _compiler()
     cmd = [compiler, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", *flags,
            f"-I{SOURCE_DIR}", f"-I{HARNESS.parent}", str(HARNESS), str(SOURCE_DIR / "wqp.c"), "-o", str(out), "-lm"]  # fmt: skip
     subprocess.run(cmd, check=True, capture_output=True, text=True)
