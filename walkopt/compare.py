@@ -17,7 +17,7 @@ import numpy as np
 from walkopt.config import Params
 from walkopt.robustness import push_tolerance
 from walkopt.runner import run_scenario
-from walkopt.scenarios import get_scenario, scenario_push, with_mode
+from walkopt.scenarios import get_scenario, scenario_push
 from walkopt.simulation.closed_loop import SimulationResult
 from walkopt.viz.plots import plot_comparison
 
@@ -30,8 +30,10 @@ CONTROLLERS = {
 
 def controller_params(params: Params, name: str) -> Params:
     """``params`` for one of :data:`CONTROLLERS`."""
+    from walkopt.sweeps import controller_params as kind_params
+
     mode, solver = CONTROLLERS[name]
-    p = with_mode(params, mode)
+    p = kind_params(params, mode)
     if solver is not None:
         p = replace(p, nonlinear=replace(p.nonlinear, solver=solver))
     return p
