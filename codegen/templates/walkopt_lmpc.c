@@ -165,7 +165,7 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
     const double *arg[WALKOPT_CASADI_ARG + 1];
     double *res[WALKOPT_CASADI_RES + 1];
     wqp_qp qp;
-    int status, i, c;
+    int status, i;
     if (ws == NULL || in == NULL || out == NULL || in->footsteps == NULL || in->reference == NULL)
         return WALKOPT_BAD_INPUT;
     if (in->sample < 0 || in->sample >= WALKOPT_TICKS || in->n_reference < 2) return WALKOPT_BAD_INPUT;
@@ -173,7 +173,6 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
     if (!finite_all(in->com_x, 3) || !finite_all(in->com_y, 3) || !finite_all(in->swing, 2) ||
         !finite_all(in->footsteps, 3 * in->n_landed) || !finite_all(in->reference, 3 * in->n_reference))
         return WALKOPT_BAD_INPUT;
-    c = in->n_landed - 1;
     parameters(in, ws->param);
     for (i = 0; i < WALKOPT_CASADI_ARG; ++i) arg[i] = ws->param + walkopt_param_start[i];
     res[0] = ws->g;
@@ -218,6 +217,5 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
         out->footsteps[i][0] = out->u[WALKOPT_N + i];
         out->footsteps[i][1] = out->u[2 * WALKOPT_N + WALKOPT_M + i];
     }
-    (void)c;
     return status == WQP_SOLVED ? WALKOPT_OK : (status == WQP_INFEASIBLE ? WALKOPT_INFEASIBLE : WALKOPT_MAX_ITER);
 }
