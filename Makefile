@@ -18,7 +18,7 @@ demo: $(BIN)/.installed
 
 # Whole-body playback of the lateral push, fixed vs adaptive footsteps, as one offline HTML file.
 playback: $(BIN)/.installed
-	$(BIN)/python -m walkopt.viz.view_cli view --scenario lateral-push --html $(OUT)/lateral-push/playback.html
+	$(BIN)/walkopt view --scenario lateral-push --html $(OUT)/lateral-push/playback.html
 
 lint: $(BIN)/.installed
 	$(BIN)/ruff check walkopt tests examples

@@ -9,8 +9,8 @@ browser (it plays offline): the controls' "Animations" folder plays, pauses and 
 import dataclasses
 import sys
 
+from walkopt.analysis.scenario_run import run_scenario
 from walkopt.config import load_params
-from walkopt.runner import run_scenario
 from walkopt.viz.meshcat_scene import write_playback_html
 from walkopt.wholebody.robot import lipm_robot_params, load_humanoid
 

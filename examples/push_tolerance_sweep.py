@@ -1,7 +1,7 @@
 """Push-tolerance sweeps: how large a push the fixed and the adaptive footstep schemes recover from.
 
 The push tolerance of a controller is the largest instantaneous CoM velocity change ``dv`` [m/s]
-after which the walk does not fall, found by :func:`walkopt.robustness.push_tolerance` (bisection
+after which the walk does not fall, found by :func:`walkopt.analysis.push_tolerance.push_tolerance` (bisection
 on [0, 1.5] m/s to 0.005 m/s, 10 closed-loop runs per bisection). It is also given as the mass
 ratio of the ball that would cause it. The studies, all with the default parameters except the
 one varied, and the push at 1.95 s (middle of the second single support) unless varied:
@@ -51,11 +51,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from walkopt.analysis.push_tolerance import push_tolerance  # noqa: E402
 from walkopt.config import GaitParams, Params, load_params  # noqa: E402
-from walkopt.robustness import push_tolerance  # noqa: E402
-from walkopt.scenarios import with_mode  # noqa: E402
 from walkopt.simulation.closed_loop import simulate  # noqa: E402
 from walkopt.simulation.metrics import summarize  # noqa: E402
+from walkopt.simulation.scenarios import with_mode  # noqa: E402
 
 DV_MAX = 1.5  # m/s, upper end of the bisection (push_tolerance's default)
 TOL = 0.005  # m/s, bisection stops when the bracket is narrower (push_tolerance's default)
@@ -316,7 +316,7 @@ def md_header(sweep: Sweep, meta: dict[str, Any]) -> list[str]:
         f"({meta['distinct_bisections']} distinct bisections"
         f"{', quick: study 1 only' if meta['quick'] else ''}).",
         "",
-        f"Method: `walkopt.robustness.push_tolerance` with dv_max = {DV_MAX} m/s, tol = {TOL} m/s, "
+        f"Method: `walkopt.analysis.push_tolerance.push_tolerance` with dv_max = {DV_MAX} m/s, tol = {TOL} m/s, "
         f"so each bisection has {steps + 1} runs and the result is a multiple of "
         f"{DV_MAX}/{2**steps} = {DV_MAX / 2**steps:.5f} m/s (the last recovered value, so it sits "
         f"up to {DV_MAX / 2**steps:.4f} m/s below the true limit). Differences of one step are at "

@@ -18,8 +18,8 @@ from pathlib import Path
 import casadi as ca
 
 from walkopt.config import Params
-from walkopt.constraints import Constraint, ConstraintSet, constraint_set
 from walkopt.formulation import Horizon
+from walkopt.formulation.constraints import Constraint, ConstraintSet, constraint_set
 from walkopt.simulation.closed_loop import simulate
 from walkopt.simulation.metrics import summarize
 from walkopt.viz.plots import plot_comparison

@@ -6,14 +6,20 @@ import functools
 
 import pytest
 
+from walkopt.analysis.scenario_run import run_scenario
 from walkopt.config import Params
-from walkopt.runner import run_scenario
 from walkopt.simulation.closed_loop import SimulationResult
 
 
 @functools.cache
-def cached_run(scenario: str, mode: str) -> SimulationResult:
+def _run(scenario: str, mode: str) -> SimulationResult:
     return run_scenario(Params(), scenario, mode)
+
+
+@pytest.fixture(scope="session")
+def cached_run():
+    """``cached_run(scenario, mode)``: the run with the default parameters, made once per session."""
+    return _run
 
 
 @pytest.fixture(scope="session")
@@ -23,9 +29,9 @@ def params() -> Params:
 
 @pytest.fixture(scope="session")
 def walk_adaptive() -> SimulationResult:
-    return cached_run("walk", "adaptive")
+    return _run("walk", "adaptive")
 
 
 @pytest.fixture(scope="session")
 def lateral_adaptive() -> SimulationResult:
-    return cached_run("lateral-push", "adaptive")
+    return _run("lateral-push", "adaptive")

@@ -7,7 +7,7 @@ import sys
 
 def test_bench_cli(tmp_path):
     out = subprocess.run(
-        [sys.executable, "-m", "walkopt.cli", "bench", "--repeats", "1", "--horizons", "15", "--c-repeats", "2", "--json", str(tmp_path / "b.json")],
+        [sys.executable, "-m", "walkopt", "bench", "--repeats", "1", "--horizons", "15", "--c-repeats", "2", "--json", str(tmp_path / "b.json")],
         capture_output=True, text=True, timeout=900,
     )  # fmt: skip
     assert out.returncode == 0, out.stderr

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from walkopt.analysis.scenario_run import run_scenario
 from walkopt.config import Params
-from walkopt.runner import run_scenario
 from walkopt.viz.browser import Browser
 from walkopt.viz.meshcat_scene import ROOT, SceneOptions, build_scene, prepare_playbacks, save_html
 from walkopt.viz.meshcat_server import MeshcatServer

@@ -9,7 +9,7 @@ import pytest
 
 def walkopt(*args, timeout=600):
     return subprocess.run(
-        [sys.executable, "-m", "walkopt.cli", *args],
+        [sys.executable, "-m", "walkopt", *args],
         capture_output=True,
         text=True,
         timeout=timeout,

@@ -11,14 +11,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from walkopt.cmpc import CMPC
 from walkopt.config import Params, load_params
-from walkopt.constraints import constraint_set
+from walkopt.controllers.c import CMPC
+from walkopt.controllers.linear import WalkingMPC
+from walkopt.formulation.constraints import constraint_set
 from walkopt.gait.schedule import FeetState
 from walkopt.model.dynamics import CoMState
-from walkopt.mpc import WalkingMPC
-from walkopt.scenarios import PAPER_SCENARIOS, get_scenario, scenario_push
 from walkopt.simulation.closed_loop import simulate
+from walkopt.simulation.scenarios import PAPER_SCENARIOS, get_scenario, scenario_push
 
 STRICT = "-std=c99 -Wall -Wextra -Werror -pedantic"
 
@@ -26,7 +26,7 @@ STRICT = "-std=c99 -Wall -Wextra -Werror -pedantic"
 @pytest.fixture(scope="module")
 def generated(tmp_path_factory):
     out = tmp_path_factory.mktemp("gen")
-    r = subprocess.run([sys.executable, "-m", "walkopt.cli", "codegen", "--out", str(out)],
+    r = subprocess.run([sys.executable, "-m", "walkopt", "codegen", "--out", str(out)],
                        capture_output=True, text=True, timeout=600)  # fmt: skip
     assert r.returncode == 0, r.stderr
     return out

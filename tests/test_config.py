@@ -4,9 +4,11 @@ import numpy as np
 import pytest
 
 from walkopt.config import Params, load_params, parse_override
+from walkopt.controllers import WalkingMPC
 from walkopt.exceptions import ConfigError, UnknownNameError
+from walkopt.gait.feasibility import check_walkable
 from walkopt.model.dynamics import CoMState
-from walkopt.scenarios import get_scenario
+from walkopt.simulation.scenarios import get_scenario, load_scenario_params
 
 
 def test_toml_defaults_equal_dataclass_defaults():
@@ -39,7 +41,7 @@ def test_override_and_types():
 )
 def test_bad_values_name_the_parameter(override, fragment):
     with pytest.raises((ConfigError, UnknownNameError)) as e:
-        load_params(overrides=[override])
+        check_walkable(load_params(overrides=[override]))
     assert fragment in str(e.value)
     assert "\n" not in str(e.value)
 
@@ -57,3 +59,12 @@ def test_nan_state():
 def test_unknown_scenario():
     with pytest.raises(UnknownNameError, match="unknown scenario 'jump'"):
         get_scenario("jump")
+
+
+@pytest.mark.parametrize("override", ["robot.sole=[[0.1,0.05],[0.1,-0.05],[-0.1,-0.05],[-0.1,0.05]]",
+                                      "gait.step_length=0.3"])  # fmt: skip
+def test_unwalkable_parameters_are_refused_by_scenarios_and_controllers(override):
+    with pytest.raises(ConfigError):
+        load_scenario_params("walk", overrides=[override])
+    with pytest.raises(ConfigError):
+        WalkingMPC(load_params(overrides=[override]))

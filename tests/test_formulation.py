@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 
 from walkopt.config import load_params
-from walkopt.constraints import constraint_set
+from walkopt.controllers.linear import WalkingMPC
 from walkopt.exceptions import NonlinearConstraintError
 from walkopt.formulation import Formulation
+from walkopt.formulation.constraints import constraint_set
 from walkopt.model.predictions import prediction_matrices
-from walkopt.mpc import WalkingMPC
 
 
 def _tick(params, k=20):

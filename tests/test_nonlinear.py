@@ -9,16 +9,16 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from walkopt.analysis.scenario_run import run_scenario
 from walkopt.config import load_params
-from walkopt.constraints import constraint_set
+from walkopt.controllers.linear import WalkingMPC
+from walkopt.controllers.nonlinear import NonlinearMPC
+from walkopt.formulation.constraints import constraint_set
 from walkopt.gait.schedule import FeetState
 from walkopt.model.dynamics import CoMState
-from walkopt.mpc import WalkingMPC
-from walkopt.nmpc import NonlinearMPC
-from walkopt.runner import run_scenario
-from walkopt.scenarios import load_scenario_params, with_mode
 from walkopt.simulation.closed_loop import simulate
 from walkopt.simulation.metrics import margin_distances, sole_distances
+from walkopt.simulation.scenarios import load_scenario_params, with_mode
 
 
 @functools.cache
@@ -125,7 +125,7 @@ def test_nonlinear_user_constraint_is_accepted():
 
 def test_compare_cli(tmp_path):
     out = subprocess.run(
-        [sys.executable, "-m", "walkopt.cli", "compare", "--scenario", "turn-push",
+        [sys.executable, "-m", "walkopt", "compare", "--scenario", "turn-push",
          "--out", str(tmp_path), "--json", str(tmp_path / "c.json")],
         capture_output=True, text=True, timeout=600,
     )  # fmt: skip
@@ -141,7 +141,7 @@ def test_compare_cli(tmp_path):
 
 def test_simulate_nonlinear_cli(tmp_path):
     out = subprocess.run(
-        [sys.executable, "-m", "walkopt.cli", "simulate", "--scenario", "turn", "--footsteps",
+        [sys.executable, "-m", "walkopt", "simulate", "--scenario", "turn", "--footsteps",
          "nonlinear", "--json", str(tmp_path / "s.json")],
         capture_output=True, text=True, timeout=600,
     )  # fmt: skip

@@ -4,11 +4,10 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import cached_run
 from walkopt.config import Params
+from walkopt.controllers.linear import WalkingMPC
 from walkopt.gait.schedule import FeetState
 from walkopt.model.dynamics import CoMState
-from walkopt.mpc import WalkingMPC
 
 MPC = WalkingMPC(Params())
 
@@ -19,7 +18,7 @@ MPC = WalkingMPC(Params())
     dvx=st.floats(-0.15, 0.15),
     dvy=st.floats(-0.15, 0.15),
 )
-def test_plan_satisfies_its_constraints(k, dvx, dvy):
+def test_plan_satisfies_its_constraints(cached_run, k, dvx, dvy):
     r = cached_run("walk", "adaptive")
     c = MPC.timing.known(k)
     x = r.states[k].copy()

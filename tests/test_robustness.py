@@ -6,11 +6,12 @@ import sys
 
 import pytest
 
+from walkopt.analysis.parallel import load_done, run_points
+from walkopt.analysis.points import Point
+from walkopt.analysis.push_tolerance import push_tolerance
+from walkopt.analysis.viability import viability_bound
 from walkopt.config import Params
-from walkopt.robustness import push_tolerance
-from walkopt.scenarios import with_mode
-from walkopt.sweeps import Point, load_done, run_points
-from walkopt.viability import viability_bound
+from walkopt.simulation.scenarios import with_mode
 
 
 @pytest.mark.parametrize("direction", [90.0, 135.0])
@@ -62,7 +63,7 @@ def test_dask_cluster_equals_serial():
 
 def test_map_and_sweep_cli(tmp_path):
     def run(*args):
-        out = subprocess.run([sys.executable, "-m", "walkopt.cli", *args],
+        out = subprocess.run([sys.executable, "-m", "walkopt", *args],
                              capture_output=True, text=True, timeout=900)  # fmt: skip
         assert out.returncode == 0, out.stderr
         return out
@@ -81,14 +82,14 @@ def test_map_and_sweep_cli(tmp_path):
 
 
 def test_bad_sweep_input_is_one_line():
-    out = subprocess.run([sys.executable, "-m", "walkopt.cli", "sweep", "--grid", "gamma"],
+    out = subprocess.run([sys.executable, "-m", "walkopt", "sweep", "--grid", "gamma"],
                          capture_output=True, text=True, timeout=300)  # fmt: skip
     assert out.returncode == 2 and "--grid" in out.stderr and "Traceback" not in out.stderr
 
 
 def test_relaxed_variant_keeps_the_walk_and_nears_the_bound():
+    from walkopt.analysis.controller_kinds import controller_params
     from walkopt.simulation.closed_loop import simulate
-    from walkopt.sweeps import controller_params
 
     relaxed = controller_params(Params(), "relaxed")
     assert relaxed.footsteps.relaxed_weight > 0

@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 
 from walkopt.config import SOLVERS, Params
+from walkopt.controllers.linear import WalkingMPC
 from walkopt.gait.schedule import FeetState
 from walkopt.model.dynamics import CoMState
-from walkopt.mpc import WalkingMPC
-from walkopt.scenarios import get_scenario, scenario_push
 from walkopt.simulation.closed_loop import simulate
+from walkopt.simulation.scenarios import get_scenario, scenario_push
 from walkopt.solvers import QPSolver
 
 
@@ -67,10 +67,10 @@ def test_export_qps_roundtrip(tmp_path):
     import subprocess
     import sys
 
-    from walkopt.export import active_set
+    from walkopt.analysis.qp_export import active_set
 
     out = subprocess.run(
-        [sys.executable, "-m", "walkopt.cli", "export-qps", "--scenario", "lateral-push",
+        [sys.executable, "-m", "walkopt", "export-qps", "--scenario", "lateral-push",
          "--out", str(tmp_path / "q.npz")],
         capture_output=True, text=True, timeout=300,
     )  # fmt: skip

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from walkopt.config import Params, load_params
+from walkopt.controllers.linear import WalkingMPC
 from walkopt.exceptions import ConfigError
 from walkopt.gait.timing import GaitTiming
-from walkopt.mpc import WalkingMPC
 
 
 def test_cycle_layout():

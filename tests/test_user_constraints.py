@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 
 from walkopt.config import Params
-from walkopt.constraints import Constraint, ConstraintSet, constraint_set
+from walkopt.formulation.constraints import Constraint, ConstraintSet, constraint_set
 from walkopt.simulation.closed_loop import simulate
 from walkopt.simulation.metrics import summarize
 
@@ -58,7 +58,7 @@ def test_example_script_runs(tmp_path):
 
 def test_solver_failure_mid_walk_gives_the_shifted_plan():
     """A tick whose QP fails returns the last solution shifted, flagged, never zeros silently."""
-    from walkopt.mpc import WalkingMPC
+    from walkopt.controllers.linear import WalkingMPC
     from walkopt.simulation.closed_loop import simulate as run
 
     # The next footstep 12 cm ahead of the CoM: feasible at first, impossible once the swing foot

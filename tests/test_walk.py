@@ -2,9 +2,7 @@
 
 import numpy as np
 
-from tests.conftest import cached_run
 from walkopt.config import load_params
-from walkopt.scenarios import with_mode
 from walkopt.simulation.closed_loop import simulate
 from walkopt.simulation.metrics import (
     inward_deviations,
@@ -12,6 +10,7 @@ from walkopt.simulation.metrics import (
     sole_distances,
     summarize,
 )
+from walkopt.simulation.scenarios import with_mode
 
 
 def test_unperturbed_walk(walk_adaptive):
@@ -27,7 +26,7 @@ def test_unperturbed_walk(walk_adaptive):
     assert r.params.simulation.fine_step <= 0.005
 
 
-def test_fixed_walk_keeps_the_reference():
+def test_fixed_walk_keeps_the_reference(cached_run):
     r = cached_run("walk", "fixed")
     np.testing.assert_allclose(r.footsteps, r.reference_positions, atol=1e-12)
     assert not r.summary["fell"]
@@ -44,7 +43,7 @@ def test_lateral_push_recovers_with_adaptive_steps(lateral_adaptive):
     assert s["first_recovery_step_deviation_m"] <= s["first_recovery_step_lateral_bound_m"] + 1e-9
 
 
-def test_same_push_topples_fixed_steps():
+def test_same_push_topples_fixed_steps(cached_run):
     assert cached_run("lateral-push", "fixed").summary["fell"]
 
 

@@ -10,12 +10,13 @@ import functools
 import numpy as np
 import pytest
 
+from walkopt.analysis.scenario_run import run_scenario
+from walkopt.cli import main
+from walkopt.cli.view import add_view_parser, parse_compare, view_params
 from walkopt.config import Params
 from walkopt.exceptions import ConfigError, UnknownNameError
 from walkopt.gait.timing import GaitTiming
-from walkopt.runner import run_scenario
 from walkopt.viz.meshcat_scene import decompose
-from walkopt.viz.view_cli import add_view_parser, main, parse_compare, view_params
 from walkopt.wholebody.ik import Targets, WholeBodyIK
 from walkopt.wholebody.robot import lipm_robot_params, load_humanoid
 from walkopt.wholebody.swing import foot_trajectories, minimum_jerk, swing_height
@@ -204,7 +205,7 @@ def test_view_serves_until_stopped_and_stops_its_server(tmp_path) -> None:
     import urllib.error
     import urllib.request
 
-    argv = [sys.executable, "-m", "walkopt.viz.view_cli", "view", "--scenario", "walk"]
+    argv = [sys.executable, "-m", "walkopt", "view", "--scenario", "walk"]
     argv += ["--compare", "adaptive", "--set", "gait.steps=2"]
     with open(tmp_path / "stderr", "wb") as err:
         proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=err, text=True)

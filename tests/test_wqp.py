@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from walkopt.config import Params
-from walkopt.mpc import WalkingMPC
-from walkopt.scenarios import get_scenario, scenario_push
+from walkopt.controllers.linear import WalkingMPC
 from walkopt.simulation.closed_loop import simulate
+from walkopt.simulation.scenarios import get_scenario, scenario_push
 from walkopt.solvers import QPSolver
 from walkopt.solvers.wqp import WQPSolver, build_harness, read_harness_output, write_harness_input
 

@@ -2,6 +2,8 @@
 
 Every field is validated when the dataclass is built; a bad value raises
 :class:`~walkopt.exceptions.ConfigError` naming ``section.key``, the value and the allowed range.
+What needs the gait or the sole geometry (a valid sole polygon, executable reference steps) is
+checked by :func:`walkopt.gait.feasibility.check_walkable`, which every command and controller runs.
 """
 
 from __future__ import annotations
@@ -85,10 +87,8 @@ class RobotParams:
             raise ConfigError("robot.max_swing_speed", self.max_swing_speed, "[forward, lateral]")
         for v in self.max_swing_speed:
             _positive("robot", "max_swing_speed", v)
-        # The polygon itself (convexity, orientation, margin) is checked by geometry.Sole.
-        from walkopt.geometry.sole import Sole
-
-        Sole.from_robot(self)
+        # The polygon itself (convexity, orientation, margin) is checked by geometry.Sole, in
+        # walkopt.gait.feasibility.check_walkable: geometry is built on this module, not under it.
 
 
 @dataclass(frozen=True)
@@ -329,10 +329,8 @@ class Params:
             raise ConfigError(
                 "simulation.fine_step", self.simulation.fine_step, f"a divisor of T = {T}"
             )
-        # The reference steps must be executable (relative box, swing speed (30)).
-        from walkopt.gait.planner import plan_reference_steps
-
-        plan_reference_steps(self.gait, self.footsteps, self.robot)
+        # Checks across sections that need the gait or the sole (the reference steps executable,
+        # the sole a valid polygon) are in walkopt.gait.feasibility.check_walkable.
 
     def with_overrides(self, overrides: dict[str, Any]) -> Params:
         """Return a copy with ``{"section.key": value}`` applied (validated)."""

@@ -1,13 +1,8 @@
-"""The symbolic problem of one MPC tick: named horizon quantities, terms, and the QP Function."""
+"""The symbolic problem of one MPC tick: the named horizon quantities (:mod:`.horizon`), the cost
+terms (:mod:`.costs`) and constraint sets (:mod:`.constraints`) written on them, and the problem that
+assembles them into one QP Function (:mod:`.problem`)."""
 
 from walkopt.formulation.horizon import Horizon, ParameterSymbols
+from walkopt.formulation.problem import Formulation
 
 __all__ = ["Formulation", "Horizon", "ParameterSymbols"]
-
-
-def __getattr__(name: str):  # lazy: cost terms and constraint sets import horizon from here
-    if name == "Formulation":
-        from walkopt.formulation.problem import Formulation
-
-        return Formulation
-    raise AttributeError(name)

@@ -26,14 +26,15 @@ import casadi as ca
 import numpy as np
 
 from walkopt.config import Params
-from walkopt.constraints import (
+from walkopt.exceptions import NonlinearConstraintError
+from walkopt.formulation.constraints import (
     ConstraintSet,
     CoPConstraint,
     OrientationChange,
     RelativePlacement,
     SwingSpeed,
 )
-from walkopt.costs import (
+from walkopt.formulation.costs import (
     CoMReferenceCost,
     CoMVelocityCost,
     CostTerm,
@@ -41,7 +42,6 @@ from walkopt.costs import (
     JerkCost,
     OrientationReferenceCost,
 )
-from walkopt.exceptions import NonlinearConstraintError
 from walkopt.formulation.horizon import Horizon, ParameterSymbols
 from walkopt.gait.timing import GaitTiming
 from walkopt.geometry.sole import Sole
@@ -108,8 +108,8 @@ class Formulation:
 
     params: Params
     extra_constraints: Sequence[ConstraintSet] = ()
-    footsteps_free: bool | None = None
-    orientations_free: bool | None = None
+    footsteps_free: bool | None = field(default=None, kw_only=True)
+    orientations_free: bool | None = field(default=None, kw_only=True)
     sole: Sole = field(init=False)
     N: int = field(init=False)
     m: int = field(init=False)

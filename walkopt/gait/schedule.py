@@ -11,8 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from walkopt.config import Params
 from walkopt.exceptions import ConfigError
-from walkopt.gait.planner import ReferenceSteps
+from walkopt.gait.planner import ReferenceSteps, plan_reference_steps
 from walkopt.gait.timing import GaitTiming
 from walkopt.geometry.sole import Sole, rotation
 from walkopt.model.dynamics import CoMState
@@ -51,6 +52,20 @@ class Schedule:
     margin: float
     N: int
     m: int
+
+    @staticmethod
+    def from_params(params: Params, sole: Sole, N: int, m: int) -> Schedule:
+        """The schedule of ``params``' gait and reference steps, for a formulation of N samples
+        and m future footsteps over the polygon ``sole``."""
+        timing = GaitTiming.from_params(params.gait)
+        reference = plan_reference_steps(params.gait, params.footsteps, params.robot)
+        return Schedule(timing, reference, sole, params.robot.safety_margin, N, m)
+
+    def initial_state(self) -> tuple[CoMState, FeetState]:
+        """CoM at rest between the two starting feet, both feet on the ground."""
+        p = self.reference.positions[:2]
+        com = CoMState.at_rest(*p.mean(axis=0))
+        return com, FeetState(p.copy(), self.reference.theta[:2].copy(), p[0].copy())
 
     def _swing_time(self, k: int, j: int) -> float:
         """Time [s] the foot of footstep j has left to reach it at sample k: from now, or from its

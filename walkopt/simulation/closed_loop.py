@@ -15,10 +15,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from walkopt.config import Params
-from walkopt.constraints import ConstraintSet
+from walkopt.controllers import MPCBase, make_mpc
+from walkopt.formulation.constraints import ConstraintSet
 from walkopt.gait.schedule import FeetState
 from walkopt.model.dynamics import LIPM, CoMState
-from walkopt.mpc import MPCBase, make_mpc
 from walkopt.simulation.push import Push
 
 
@@ -84,7 +84,7 @@ def simulate(
     Stops early at the first solver failure or when the CoM is farther than
     ``simulation.fall_distance`` from every support foot; both are recorded, not raised.
     ``qp_log``, if given, receives each tick's QP data (H, g, A, lba, uba); ``plan_log`` each
-    tick's :class:`~walkopt.plan.Plan`.
+    tick's :class:`~walkopt.controllers.plan.Plan`.
     """
     mpc = mpc or make_mpc(params, extra_constraints, solver)
     mpc.reset()

@@ -69,7 +69,7 @@ _LIBC = ctypes.CDLL(None)
 
 
 @contextlib.contextmanager
-def _quiet_stdout() -> Iterator[None]:
+def quiet_stdout() -> Iterator[None]:
     """Silence C-level stdout: qpOASES prints its licence banner at every construction, which
     would bury the CLI's output (its LGPL licence is stated in the README)."""
     sys.stdout.flush()
@@ -92,7 +92,7 @@ class QPSolver:
             raise UnknownNameError("solver", name, list(SOLVERS))
         self.name = name
         opts = dict(_OPTIONS[name], error_on_fail=False)
-        with _quiet_stdout():
+        with quiet_stdout():
             self._solver = ca.conic(
                 f"walkopt_{name}", name, {"h": h_sparsity, "a": a_sparsity}, opts
             )
@@ -102,7 +102,7 @@ class QPSolver:
         start = time.perf_counter()
         # OSQP prints "Polishing not needed" even with verbose off; its solves take milliseconds,
         # so silencing it costs nothing measurable. The others print nothing.
-        quiet = _quiet_stdout() if self.name == "osqp" else contextlib.nullcontext()
+        quiet = quiet_stdout() if self.name == "osqp" else contextlib.nullcontext()
         try:
             with quiet:
                 out = self._solver(h=H, g=g, a=A, lba=lba, uba=uba)

@@ -19,9 +19,9 @@ import numpy as np
 
 from walkopt.exceptions import ConfigError
 from walkopt.solvers.qp import QPResult
+from walkopt.solvers.status import status_text
 
 SOURCE_DIR = Path(__file__).resolve().parents[2] / "codegen" / "solver"
-STATUS = {0: "solved", 1: "infeasible", 2: "iteration limit", 3: "bad input"}
 
 
 class _QP(ctypes.Structure):
@@ -129,9 +129,7 @@ class WQPSolver:
         q = self._work.n_active
         self.last_active = self._ints[:q].copy()
         self.last_iterations = self._work.iterations
-        return QPResult(
-            x, status == 0, STATUS.get(status, str(status)), time.perf_counter() - start
-        )
+        return QPResult(x, status == 0, status_text(status), time.perf_counter() - start)
 
 
 HARNESS = SOURCE_DIR.parent / "harness" / "wqp_harness.c"
