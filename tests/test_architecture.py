@@ -147,3 +147,26 @@ def test_no_private_name_imported_across_modules():
             if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("walkopt"):
                 private += [f"{name}: {a.name}" for a in node.names if a.name.startswith("_")]
     assert private == []
+
+
+def documented_dependencies() -> dict[str, set[str]]:
+    """Package -> the packages its paragraph in docs/architecture.md says it may import."""
+    text = (ROOT.parent / "docs" / "architecture.md").read_text()
+    out = {}
+    for para in text.split("\n\n"):
+        if para.startswith("**`") and "May import:" in para:
+            name = para[3 : para.index("`**")]
+            allowed = " ".join(para.split("May import:")[1].split()).rstrip(".")
+            out[name] = set() if allowed == "nothing" else {a.strip() for a in allowed.split(",")}
+    return out
+
+
+def test_documented_dependencies():
+    documented = documented_dependencies()
+    assert set(documented) == set(LAYERS)
+    actual: dict[str, set[str]] = {p: set() for p in LAYERS}
+    for m, deps in graph().items():
+        if m not in TOP:
+            actual[m.split(".")[1]] |= {d.split(".")[1] for d in deps if d != "walkopt"}
+    undocumented = {p: actual[p] - documented[p] - {p} for p in LAYERS}
+    assert {p: d for p, d in undocumented.items() if d} == {}

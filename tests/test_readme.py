@@ -21,3 +21,11 @@ def test_readme_leads_with_the_two_commands():
     text = README.read_text()
     assert text.index("make demo") < text.index("## Quickstart")
     assert text.index("make test") < text.index("## Quickstart")
+
+
+def test_what_is_inside_lists_every_package():
+    text = README.read_text()
+    table = text[text.index("## What is inside") : text.index("Docs: [formulation]")]
+    root = README.parent / "walkopt"
+    packages = sorted(p.name for p in root.iterdir() if (p / "__init__.py").exists())
+    assert [p for p in packages if f"`walkopt/{p}/`" not in table] == []
