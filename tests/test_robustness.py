@@ -17,7 +17,7 @@ from walkopt.simulation.scenarios import with_mode
 @pytest.mark.parametrize("direction", [90.0, 135.0])
 def test_bound_is_above_each_controller(direction):
     for mode, free in (("fixed", False), ("adaptive", True)):
-        bound = viability_bound(Params(), direction, 1.95, free)
+        bound = viability_bound(Params(), direction, 1.95, footsteps_free=free)
         tol = push_tolerance(with_mode(Params(), mode), direction, 1.95)
         assert bound.status == "Optimal"
         assert tol.max_dv_mps <= bound.max_dv_mps + 1e-9, (mode, tol, bound)
@@ -27,8 +27,8 @@ def test_bound_is_above_each_controller(direction):
 
 def test_adaptive_bound_above_fixed_bound():
     assert (
-        viability_bound(Params(), 90, 1.95, True).max_dv_mps
-        > viability_bound(Params(), 90, 1.95, False).max_dv_mps
+        viability_bound(Params(), 90, 1.95, footsteps_free=True).max_dv_mps
+        > viability_bound(Params(), 90, 1.95, footsteps_free=False).max_dv_mps
     )
 
 
@@ -95,7 +95,7 @@ def test_relaxed_variant_keeps_the_walk_and_nears_the_bound():
     assert relaxed.footsteps.relaxed_weight > 0
     a, b = simulate(Params()), simulate(relaxed)
     assert (a.states == b.states).all() and (a.footsteps == b.footsteps).all()  # unperturbed: same
-    bound = viability_bound(Params(), 90, 1.95, True).max_dv_mps
+    bound = viability_bound(Params(), 90, 1.95, footsteps_free=True).max_dv_mps
     adaptive = push_tolerance(with_mode(Params(), "adaptive"), 90, 1.95).max_dv_mps
     closer = push_tolerance(relaxed, 90, 1.95).max_dv_mps
     assert adaptive < closer <= bound + 1e-9

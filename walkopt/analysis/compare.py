@@ -59,6 +59,7 @@ def compare(
     params: Params,
     scenario: str,
     out: Path | None = None,
+    *,
     tolerance: bool = True,
     progress: Callable[[str], None] = print,
 ) -> dict:

@@ -40,7 +40,11 @@ def run_demo(
         ]
     progress("[demo] turn-push: linear vs nonlinear MPC ...")
     turn = compare(
-        load_scenario_params("turn-push"), "turn-push", out / "turn-push", False, progress
+        load_scenario_params("turn-push"),
+        "turn-push",
+        out / "turn-push",
+        tolerance=False,
+        progress=progress,
     )
     written["turn-push-linear-vs-nonlinear"] = [Path(turn["figure"])]
     table = summary_table(rows) + "\nturn-push, linear vs nonlinear MPC:\n\n" + compare_table(turn)

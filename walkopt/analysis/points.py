@@ -39,7 +39,9 @@ def evaluate(point: Point, base: dict) -> dict:
         params = params.with_overrides(dict(parse_override(o) for o in point.overrides))
     start = time.perf_counter()
     if point.kind in BOUNDS:
-        b = viability_bound(params, point.direction_deg, point.push_time, BOUNDS[point.kind])
+        b = viability_bound(
+            params, point.direction_deg, point.push_time, footsteps_free=BOUNDS[point.kind]
+        )
         value, extra = b.max_dv_mps, {"status": b.status}
     else:
         tol = push_tolerance(

@@ -51,6 +51,7 @@ def run_map(
     controllers: Sequence[str] = ("fixed", "adaptive"),
     directions: int = 16,
     push_times: Sequence[float] | None = None,
+    *,
     bounds: bool = True,
     out: Path | None = None,
     workers: int | None = None,

@@ -49,6 +49,7 @@ def viability_bound(
     params: Params,
     direction_deg: float,
     push_time: float,
+    *,
     footsteps_free: bool = True,
     unperturbed: SimulationResult | None = None,
 ) -> ViabilityBound:

@@ -140,7 +140,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     params = _params(args)
     out = Path(args.out) if args.out else None
-    result = compare(params, args.scenario, out, not args.no_tolerance, progress)
+    result = compare(params, args.scenario, out, tolerance=not args.no_tolerance, progress=progress)
     print(compare_table(result))
     if "push_tolerance_ratio_nonlinear_to_linear" in result:
         print(
@@ -171,7 +171,7 @@ def cmd_viability(args: argparse.Namespace) -> int:
     t = params.push.time if args.time is None else args.time
     out: dict = {"direction_deg": direction, "push_time_s": t}
     for mode, free in (("fixed", False), ("adaptive", True)):
-        bound = viability_bound(params, direction, t, free)
+        bound = viability_bound(params, direction, t, footsteps_free=free)
         out[f"bound_{mode}_mps"] = bound.max_dv_mps
         line = (
             f"{mode:8s} bound {bound.max_dv_mps:.4f} m/s ({bound.status}, {bound.samples} samples)"
@@ -196,8 +196,8 @@ def cmd_map(args: argparse.Namespace) -> int:
     controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
     times = [float(t) for t in args.times.split(",")] if args.times else None
     out = Path(args.out)
-    result = run_map(params, controllers, args.directions, times, not args.no_bound, out,
-                     args.workers, args.scheduler, progress)  # fmt: skip
+    result = run_map(params, controllers, args.directions, times, bounds=not args.no_bound,
+                     out=out, workers=args.workers, scheduler=args.scheduler, progress=progress)  # fmt: skip
     print((out / "map.md").read_text())
     for f in result.get("figures", []):
         print(f"wrote {f}")

@@ -108,8 +108,8 @@ def cmd_view(args: argparse.Namespace) -> int:
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     with MeshcatServer() as server:
         build_scene(server.visualizer(), playbacks, humanoid, progress)
-        print(f"serving {server.web_url} (Ctrl-C to stop)", flush=True)
-        try:
+        try:  # the URL is printed inside: a signal right after it must still be caught here
+            print(f"serving {server.web_url} (Ctrl-C to stop)", flush=True)
             while server.running:
                 time.sleep(0.5)
         except KeyboardInterrupt:

@@ -85,6 +85,7 @@ class NonlinearMPC(MPCBase):
         params: Params,
         extra_constraints: Sequence[ConstraintSet] = (),
         solver: str | None = None,
+        *,
         fix_orientations: bool = False,
     ) -> None:
         formulation = Formulation(

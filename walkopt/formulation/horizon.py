@@ -133,6 +133,7 @@ class Horizon:
         T: float,
         m: int,
         V: int,
+        *,
         footsteps_free: bool,
         orientations_free: bool = False,
     ) -> Horizon:

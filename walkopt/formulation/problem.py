@@ -142,8 +142,8 @@ class Formulation:
             p.gait.sampling_period,
             self.m,
             len(self.sole.offsets),
-            self.footsteps_free,
-            self.orientations_free,
+            footsteps_free=self.footsteps_free,
+            orientations_free=self.orientations_free,
         )
         self.horizon = h
         w = h.decision
