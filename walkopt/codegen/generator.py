@@ -27,8 +27,9 @@ from walkopt.formulation.constraints import ConstraintSet
 from walkopt.formulation.horizon import ParameterSymbols
 from walkopt.gait.schedule import Schedule
 
-# The C templates and solver core: the top-level codegen/ folder of the source tree.
-ROOT = Path(__file__).resolve().parents[2] / "codegen"
+# The C templates, solver core and harnesses: the top-level codegen/ folder, reached through the
+# link walkopt/codegen/sources in a checkout and copied there in the wheel.
+ROOT = Path(__file__).parent / "sources"
 TEMPLATES = ("walkopt_lmpc.h", "walkopt_lmpc.c", "main.c", "Makefile", "CMakeLists.txt")
 
 

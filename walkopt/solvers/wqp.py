@@ -21,7 +21,8 @@ from walkopt.exceptions import ConfigError
 from walkopt.solvers.qp import QPResult
 from walkopt.solvers.status import status_text
 
-SOURCE_DIR = Path(__file__).resolve().parents[2] / "codegen" / "solver"
+# codegen/solver, through the link walkopt/codegen/sources (a copy in the wheel).
+SOURCE_DIR = Path(__file__).resolve().parents[1] / "codegen" / "sources" / "solver"
 
 
 class _QP(ctypes.Structure):

@@ -1,0 +1,82 @@
+"""Push tolerance: the largest CoM velocity change a controller recovers from, by bisection.
+
+For a push direction and time, a run with velocity change ``dv`` is recovered when
+:func:`walkopt.simulation.metrics.judge_fall` finds no fall. Recovery is assumed monotone in ``dv``
+(checked at the bracket ends); the bisection stops when the bracket is narrower than ``tol``.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from walkopt.config import Params
+from walkopt.controllers import MPCBase, make_mpc
+from walkopt.simulation.closed_loop import SimulationResult, simulate
+from walkopt.simulation.metrics import judge_fall, sole_distances
+from walkopt.simulation.push import Push, mass_ratio_of_dv
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """Attributes: max_dv_mps, the largest recovered velocity change [m/s]; mass_ratio, the ball
+    mass ratio giving it; first_fall_reason, why the smallest failing push fell; runs."""
+
+    max_dv_mps: float
+    mass_ratio: float
+    first_fall_reason: str | None
+    runs: int
+
+
+@functools.lru_cache(maxsize=16)
+def controller(params: Params) -> tuple[MPCBase, SimulationResult]:
+    """The MPC of ``params`` and its unperturbed run, built once per process (sweeps evaluate
+    many points with the same parameters). Runs are deterministic, so sharing is safe."""
+    mpc = make_mpc(params)
+    return mpc, simulate(params, mpc=mpc)
+
+
+def recovers(
+    params: Params,
+    push: Push,
+    mpc: MPCBase,
+    unperturbed: SimulationResult,
+) -> tuple[bool, str | None]:
+    """(recovered, fall reason) of one pushed run."""
+    result = simulate(params, push, mpc=mpc)
+    fall = judge_fall(result, unperturbed, sole_distances(result))
+    return (not fall.fell), fall.reason
+
+
+def push_tolerance(
+    params: Params,
+    direction_deg: float,
+    push_time: float | None = None,
+    dv_max: float = 1.5,
+    tol: float = 0.005,
+    progress: Callable[[str], None] | None = None,
+) -> Tolerance:
+    """Bisect the largest recoverable ``dv`` in [0, dv_max] [m/s] for one controller."""
+    t = params.push.time if push_time is None else push_time
+    mpc, unperturbed = controller(params)
+    lo, hi, runs, reason = 0.0, dv_max, 0, None
+    ok, why = recovers(params, Push.from_direction(t, direction_deg, hi), mpc, unperturbed)
+    runs += 1
+    if ok:
+        return Tolerance(hi, mass_ratio_of_dv(hi, params.robot.gravity), None, runs)
+    reason = why
+    while hi - lo > tol:
+        mid = (lo + hi) / 2
+        ok, why = recovers(params, Push.from_direction(t, direction_deg, mid), mpc, unperturbed)
+        runs += 1
+        if ok:
+            lo = mid
+        else:
+            hi, reason = mid, why
+        if progress:
+            progress(
+                f"  {params.footsteps.mode:8s} dir {direction_deg:5.1f} deg: "
+                f"[{lo:.3f}, {hi:.3f}] m/s after {runs} runs"
+            )
+    return Tolerance(lo, mass_ratio_of_dv(lo, params.robot.gravity), reason, runs)

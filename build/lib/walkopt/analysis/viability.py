@@ -1,0 +1,165 @@
+"""The viability bound: the largest push that *any* controller could absorb under our constraints.
+
+For a push of direction d at time t_p, take the state of the unperturbed closed loop just before the
+push and the jerk already applied in that sampling interval. After the push of size s the state at
+the next sample is affine in s. From there, over the rest of the walk (to its end, standing in the
+final double support), look for *any* jerks and footsteps that satisfy the constraints our MPCs
+satisfy: CoP in the shrunk sole at every sample (26)-(28), relative placement, and the swing speed
+(30) for every step (``all``: what a closed loop that respects (30) on the next step realises), and
+that end *captured*: the capture point ξ = c + ċ/ω, ω = √(g/h), inside the last support (shrunk).
+Maximising s is a linear program (every row is affine in the jerks, the footsteps and s), solved
+with HiGHS through ``casadi.conic``.
+
+With footsteps free it bounds the adaptive scheme; with footsteps fixed to the reference it bounds
+the fixed scheme. A controller's push tolerance can be reported as a percentage of its bound. The
+bound does not include the controllers' other fall criteria (true sole between samples, return to
+the nominal gait), so it is an upper bound for them.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, replace
+
+import casadi as ca
+import numpy as np
+
+from walkopt.config import Params
+from walkopt.formulation import Formulation
+from walkopt.gait.schedule import FeetState, Schedule
+from walkopt.model.dynamics import LIPM, CoMState
+from walkopt.simulation.closed_loop import SimulationResult
+
+S_MAX = 3.0  # m/s, beyond any push a walking LIPM survives
+
+
+@dataclass(frozen=True)
+class ViabilityBound:
+    """Attributes: max_dv_mps (the bound [m/s]); footsteps_free; status of the LP; samples, the
+    horizon the LP looked over (to the end of the walk)."""
+
+    max_dv_mps: float
+    footsteps_free: bool
+    status: str
+    samples: int
+
+
+def viability_bound(
+    params: Params,
+    direction_deg: float,
+    push_time: float,
+    *,
+    footsteps_free: bool = True,
+    unperturbed: SimulationResult | None = None,
+) -> ViabilityBound:
+    """The largest CoM velocity change [m/s] toward ``direction_deg`` at ``push_time`` [s] from
+    which the constraints can still be satisfied and the robot captured (see the module doc)."""
+    mode = "adaptive" if footsteps_free else "fixed"
+    base = replace(params, footsteps=replace(params.footsteps, mode=mode))
+    from walkopt.analysis.push_tolerance import controller
+
+    mpc, run = controller(base)
+    unperturbed = unperturbed or run
+    T = base.gait.sampling_period
+    kp = int(math.floor(push_time / T + 1e-9))
+    tau = push_time - kp * T
+    k1 = kp + 1
+    model = LIPM(base.robot.com_height, base.robot.gravity)
+    x_push = model.step(unperturbed.states[kp], unperturbed.jerks[kp], tau)
+    x1 = model.step(x_push, unperturbed.jerks[kp], T - tau)  # (3, 2) at s = 0
+    a = math.radians(direction_deg)
+    dstate = np.outer([T - tau, 1.0, 0.0], [math.cos(a), math.sin(a)])  # d x̂(k1) / d s
+
+    end = mpc.timing.end_sample
+    n = end - k1
+    long = replace(
+        base,
+        gait=replace(base.gait, horizon=n),
+        footsteps=replace(base.footsteps, swing_speed="all"),
+    )
+    f = _formulation(long, footsteps_free)
+    schedule = Schedule(mpc.timing, mpc.reference, f.sole, base.robot.safety_margin, f.N, f.m)
+    c = mpc.timing.known(k1)
+    feet = FeetState(
+        unperturbed.footsteps[: c + 1],
+        unperturbed.theta[: c + 1],
+        unperturbed.fine_swing[
+            min(k1 * round(T / base.simulation.fine_step), len(unperturbed.fine_swing) - 1)
+        ],
+    )
+    values = schedule.parameters(k1, CoMState(x1[:, 0], x1[:, 1]), feet)
+    p0 = f.pack(values)
+
+    A_w, dg_dstate, g0 = (np.array(v) for v in _lp_functions_cached(long, footsteps_free)(p0))
+    column = dg_dstate @ np.concatenate([dstate[:, 0], dstate[:, 1]])  # the push moves the state
+    lbg, ubg = (np.array(v).ravel() for v in f_bounds(f, p0))
+    A = np.hstack([A_w, column[:, None]])
+    g0 = g0.ravel()
+    cost = np.zeros(A.shape[1])
+    cost[-1] = -1.0  # maximise s
+    lbx = np.full(A.shape[1], -np.inf)
+    ubx = np.full(A.shape[1], np.inf)
+    lbx[-1], ubx[-1] = 0.0, S_MAX
+    solver = ca.conic(
+        "viability",
+        "highs",
+        {"a": ca.DM(A).sparsity()},
+        {"highs": {"output_flag": False}, "error_on_fail": False},
+    )
+    out = solver(g=cost, a=A, lba=lbg - g0, uba=ubg - g0, lbx=lbx, ubx=ubx)
+    stats = solver.stats()
+    value = float(np.array(out["x"]).ravel()[-1]) if stats.get("success") else float("nan")
+    return ViabilityBound(value, footsteps_free, str(stats.get("return_status")), n)
+
+
+def _capture_rows(f: Formulation) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """Capture point of the last sample inside its (shrunk) support: rows, lower, upper."""
+    h, n = f.horizon, f.N
+    omega = math.sqrt(f.params.robot.gravity / f.params.robot.com_height)
+    xi = h.com[n - 1, :] + h.com_velocity[n - 1, :] / omega
+    d = xi - h.support_position[n - 1, :]
+    rows = [nx * d[0] + ny * d[1] for nx, ny in f.sole.row_normals(h.support_theta[n - 1])]
+    bounds = f.sole.row_bounds(h.p.support_offsets[n - 1, :].T)
+    return (
+        ca.vertcat(*rows),
+        ca.vertcat(*[lo for lo, _ in bounds]),
+        ca.vertcat(*[up for _, up in bounds]),
+    )
+
+
+@functools.lru_cache(maxsize=32)
+def _formulation(params: Params, footsteps_free: bool) -> Formulation:
+    return Formulation(params, footsteps_free=footsteps_free, orientations_free=False)
+
+
+@functools.lru_cache(maxsize=32)
+def _lp_functions_cached(params: Params, footsteps_free: bool) -> ca.Function:
+    return _lp_functions(_formulation(params, footsteps_free))
+
+
+def _lp_functions(f: Formulation) -> ca.Function:
+    """Function(p) -> (d rows/d w, d rows/d (x̂, ŷ), rows at w = 0): every row is affine in w
+    and in the state, so these give the LP exactly."""
+    w, p = f.nlp.w, f.nlp.p
+    state = ca.vertcat(f.horizon.p.x_hat, f.horizon.p.y_hat)
+    cap, _, _ = _capture_rows(f)
+    g = ca.vertcat(f.nlp.g, cap)
+    zero = ca.DM.zeros(w.shape)
+    return ca.Function(
+        "viability_lp",
+        [p],
+        [
+            ca.substitute(ca.jacobian(g, w), w, zero),
+            ca.substitute(ca.jacobian(g, state), w, zero),
+            ca.substitute(g, w, zero),
+        ],
+    )
+
+
+def f_bounds(f: Formulation, p0: np.ndarray) -> tuple[ca.DM, ca.DM]:
+    """Lower and upper bounds of every row (constraint sets, then the capture rows) at p0."""
+    _, lo, up = _capture_rows(f)
+    bounds = ca.Function("viability_bounds", [f.nlp.p], [lo, up])(p0)
+    lbg, ubg = f.nlp.bounds(p0)
+    return ca.vertcat(lbg, bounds[0]), ca.vertcat(ubg, bounds[1])

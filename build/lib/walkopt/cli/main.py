@@ -1,0 +1,360 @@
+"""Command line: ``walkopt simulate | push-tolerance | compare | viability | map | sweep | codegen |
+export-qps | bench | demo | view``. Errors are one line, exit status 2."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from walkopt.cli.output import progress
+from walkopt.cli.view import add_view_parser
+from walkopt.config import Params, load_params
+from walkopt.exceptions import ConfigError, WalkoptError
+from walkopt.gait.feasibility import check_walkable
+from walkopt.simulation.run_files import write_json
+from walkopt.simulation.scenarios import SCENARIOS, load_scenario_params, with_mode
+
+DIRECTIONS = {"lateral": 90.0, "diagonal": 135.0}
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, no usage block
+        self.exit(2, f"walkopt: error: {message}\n")
+
+
+def _params(args: argparse.Namespace) -> Params:
+    scenario = getattr(args, "scenario", None)
+    if scenario is not None:
+        return load_scenario_params(scenario, args.config, args.set)
+    return check_walkable(load_params(args.config, args.set))
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from walkopt.analysis.scenario_run import run_scenario, write_run
+
+    params = _params(args)
+    if args.push_dv is not None and args.push_mass_ratio is not None:
+        raise ConfigError("--push-dv/--push-mass-ratio", "both", "only one of them")
+    if args.scenario == "walk" and (args.push_dv is not None or args.push_mass_ratio is not None):
+        raise ConfigError(
+            "--scenario", "walk", "lateral-push | diagonal-push with --push-dv/--push-mass-ratio"
+        )
+    if args.backend is not None:
+        params = params.with_overrides({"solver.backend": args.backend})
+    if args.push_dv is not None:
+        params = params.with_overrides({"push.dv": args.push_dv, "push.mass_ratio": 0.0})
+    if args.push_mass_ratio is not None:
+        params = params.with_overrides({"push.mass_ratio": args.push_mass_ratio})
+    result = run_scenario(params, args.scenario, args.footsteps)
+    s = result.summary
+    print(
+        f"{args.scenario} ({result.params.footsteps.mode}): "
+        + (f"fell ({s['fall_reason']}) at {s['fall_time_s']:.2f} s" if s["fell"] else "walked")
+        + f", max footstep deviation {s['max_footstep_deviation_m'] * 1000:.1f} mm, "
+        f"median solve {s['solve_time_median_s'] * 1e6:.0f} us over {s['ticks']} ticks"
+    )
+    if args.out:
+        for p in write_run(result, Path(args.out)):
+            print(f"wrote {p}")
+    if args.json:
+        print(f"wrote {write_json(s, Path(args.json))}")
+    return 0
+
+
+def cmd_push_tolerance(args: argparse.Namespace) -> int:
+    from walkopt.analysis.push_tolerance import push_tolerance
+
+    params = _params(args)
+    direction = DIRECTIONS[args.direction]
+    out: dict = {"direction": args.direction, "direction_deg": direction}
+    for mode in ("fixed", "adaptive"):
+        progress(f"push tolerance, {mode} footsteps:")
+        tol = push_tolerance(with_mode(params, mode), direction, args.time, progress=progress)
+        out[f"{mode}_max_dv_mps"] = tol.max_dv_mps
+        out[f"{mode}_mass_ratio"] = tol.mass_ratio
+        out[f"{mode}_fall_reason_above"] = tol.first_fall_reason
+    out["ratio"] = (
+        out["adaptive_max_dv_mps"] / out["fixed_max_dv_mps"] if out["fixed_max_dv_mps"] else None
+    )
+    out["push_time_s"] = params.push.time if args.time is None else args.time
+    out["parameters"] = params.to_dict()
+    print(
+        f"{args.direction}: fixed {out['fixed_max_dv_mps']:.3f} m/s "
+        f"(r = {out['fixed_mass_ratio']:.3f}), adaptive {out['adaptive_max_dv_mps']:.3f} m/s "
+        f"(r = {out['adaptive_mass_ratio']:.3f}), ratio "
+        + (f"{out['ratio']:.2f}" if out["ratio"] else "-")
+    )
+    if args.json:
+        print(f"wrote {write_json(out, Path(args.json))}")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from walkopt.analysis.demo import run_demo
+
+    params = _params(args)
+    out = Path(args.out)
+    written = run_demo(params, out, progress)
+    print(f"\nsummary ({out / 'summary.md'}):\n")
+    print((out / "summary.md").read_text())
+    for name, paths in written.items():
+        for p in paths:
+            print(f"{name:28s} {p}")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from walkopt.analysis.bench.c_mpc import c_table, plot_horizons, run_c_bench
+    from walkopt.analysis.bench.nonlinear import nonlinear_table, run_nonlinear_bench
+    from walkopt.analysis.bench.peers import run_python_peers
+    from walkopt.analysis.bench.qp_backends import bench_table, run_bench
+    from walkopt.analysis.bench.recording import record_ticks
+
+    progress("timing every QP backend on the closed-loop QPs of the three scenarios:")
+    recording = record_ticks(_params(args))  # the QP sequence every peer and backend shares
+    result = run_bench(_params(args), args.repeats, progress, recording)
+    print(bench_table(result))
+    progress("nonlinear MPC, closed loop on the turning scenarios:")
+    result["nonlinear"] = run_nonlinear_bench(progress)
+    print(nonlinear_table(result["nonlinear"]))
+    horizons = tuple(int(n) for n in args.horizons.split(","))
+    progress("generated C MPC in a C loop, and DAQP / quadprog on the same QPs:")
+    # The peers are timed right after our N = 15 (the QPs they share), before the larger builds.
+    first, rest = horizons[:1], horizons[1:]
+    result["c"] = run_c_bench(_params(args), first, args.c_repeats, args.cflags, progress)
+    result["peers"] = run_python_peers(recording)
+    if rest:
+        more = run_c_bench(_params(args), rest, args.c_repeats, args.cflags, progress)
+        result["c"]["horizons"].update(more["horizons"])
+    print(c_table(result["c"], result["peers"]))
+    if args.plot:
+        print(f"wrote {plot_horizons(result['c'], Path(args.plot))}")
+    if args.json:
+        print(f"wrote {write_json(result, Path(args.json))}")
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from walkopt.analysis.compare import compare, compare_table
+
+    params = _params(args)
+    out = Path(args.out) if args.out else None
+    result = compare(params, args.scenario, out, tolerance=not args.no_tolerance, progress=progress)
+    print(compare_table(result))
+    if "push_tolerance_ratio_nonlinear_to_linear" in result:
+        print(
+            f"push tolerance ratio nonlinear/linear: {result['push_tolerance_ratio_nonlinear_to_linear']:.2f}"
+        )
+    if "figure" in result:
+        print(f"wrote {result['figure']}")
+    if args.json:
+        print(f"wrote {write_json(result, Path(args.json))}")
+    return 0
+
+
+def _direction(text: str) -> float:
+    if text in DIRECTIONS:
+        return DIRECTIONS[text]
+    try:
+        return float(text)
+    except ValueError:
+        raise ConfigError("--direction", text, "lateral | diagonal | an angle in degrees") from None
+
+
+def cmd_viability(args: argparse.Namespace) -> int:
+    from walkopt.analysis.push_tolerance import push_tolerance
+    from walkopt.analysis.viability import viability_bound
+
+    params = _params(args)
+    direction = _direction(args.direction)
+    t = params.push.time if args.time is None else args.time
+    out: dict = {"direction_deg": direction, "push_time_s": t}
+    for mode, free in (("fixed", False), ("adaptive", True)):
+        bound = viability_bound(params, direction, t, footsteps_free=free)
+        out[f"bound_{mode}_mps"] = bound.max_dv_mps
+        line = (
+            f"{mode:8s} bound {bound.max_dv_mps:.4f} m/s ({bound.status}, {bound.samples} samples)"
+        )
+        if not args.no_tolerance:
+            tol = push_tolerance(with_mode(params, mode), direction, t)
+            out[f"{mode}_max_dv_mps"] = tol.max_dv_mps
+            out[f"{mode}_percent_of_bound"] = 100 * tol.max_dv_mps / bound.max_dv_mps
+            line += (
+                f", tolerance {tol.max_dv_mps:.4f} m/s = {out[f'{mode}_percent_of_bound']:.1f} %"
+            )
+        print(line)
+    if args.json:
+        print(f"wrote {write_json(out, Path(args.json))}")
+    return 0
+
+
+def cmd_map(args: argparse.Namespace) -> int:
+    from walkopt.analysis.push_map import run_map
+
+    params = _params(args)
+    controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    times = [float(t) for t in args.times.split(",")] if args.times else None
+    out = Path(args.out)
+    result = run_map(params, controllers, args.directions, times, bounds=not args.no_bound,
+                     out=out, workers=args.workers, scheduler=args.scheduler, progress=progress)  # fmt: skip
+    print((out / "map.md").read_text())
+    for f in result.get("figures", []):
+        print(f"wrote {f}")
+    print(f"wrote {out / 'map.csv'}")
+    if args.json:
+        print(f"wrote {write_json(result, Path(args.json))}")
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from walkopt.analysis.parameter_sweep import run_sweep
+
+    params = _params(args)
+    controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    out = Path(args.out)
+    result = run_sweep(params, args.grid, controllers, _direction(args.direction), args.time,
+                       out, args.workers, args.scheduler, progress)  # fmt: skip
+    print(result["table"])
+    for f in result["files"]:
+        print(f"wrote {f}")
+    return 0
+
+
+def cmd_export_qps(args: argparse.Namespace) -> int:
+    from walkopt.analysis.qp_export import export_qps
+
+    info = export_qps(_params(args), args.scenario, Path(args.out))
+    print(
+        f"wrote {info['path']}: {info['ticks']} QPs, {info['variables']} variables, {info['rows']} rows"
+    )
+    return 0
+
+
+def cmd_codegen(args: argparse.Namespace) -> int:
+    from walkopt.codegen.generator import generate
+
+    out = generate(Path(args.out), _params(args))
+    print(f"wrote {out}: `make -C {out} run` builds and runs the C closed loop (C99 + libm)")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="walkopt", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def common(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--config", help="TOML file of parameters (partial is fine)")
+        p.add_argument(
+            "--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override"
+        )
+
+    p = sub.add_parser("simulate", help="run one scenario in closed loop")
+    p.add_argument("--scenario", default="walk", help=" | ".join(SCENARIOS))
+    p.add_argument("--footsteps", choices=["adaptive", "fixed", "nonlinear"], default=None)
+    p.add_argument(
+        "--backend", choices=["casadi", "c"], default=None, help="c: the generated C MPC"
+    )
+    p.add_argument("--push-dv", type=float, default=None, help="push magnitude [m/s]")
+    p.add_argument("--push-mass-ratio", type=float, default=None, help="ball mass / robot mass")
+    p.add_argument("--out", help="folder for plots and CSV files")
+    p.add_argument("--json", help="write the summary here")
+    common(p)
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("push-tolerance", help="bisect the largest recoverable push, both schemes")
+    p.add_argument("--direction", choices=list(DIRECTIONS), default="lateral")
+    p.add_argument("--time", type=float, default=None, help="push time [s] (default push.time)")
+    p.add_argument("--json", help="write the result here")
+    common(p)
+    p.set_defaults(func=cmd_push_tolerance)
+
+    p = sub.add_parser("compare", help="linear (θ planned) vs nonlinear (θ free) on one scenario")
+    p.add_argument("--scenario", default="turn", help=" | ".join(SCENARIOS))
+    p.add_argument("--out", help="folder for the side-by-side figure")
+    p.add_argument("--json", help="write the comparison here")
+    p.add_argument("--no-tolerance", action="store_true", help="skip the push-tolerance bisection")
+    common(p)
+    p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("viability", help="the best push any controller could absorb, vs ours")
+    p.add_argument("--direction", default="lateral", help="lateral | diagonal | degrees")
+    p.add_argument("--time", type=float, default=None, help="push time [s] (default push.time)")
+    p.add_argument("--no-tolerance", action="store_true", help="only the bounds")
+    p.add_argument("--json", help="write the result here")
+    common(p)
+    p.set_defaults(func=cmd_viability)
+
+    def parallel(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+        p.add_argument(
+            "--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786"
+        )
+
+    p = sub.add_parser("map", help="push tolerance over directions x push times, vs the bound")
+    p.add_argument("--controllers", default="fixed,adaptive", help="fixed,adaptive[,nonlinear]")
+    p.add_argument("--directions", type=int, default=16)
+    p.add_argument(
+        "--times",
+        default=None,
+        help="push times [s], comma-separated (default: every sample of step 2)",
+    )
+    p.add_argument("--no-bound", action="store_true", help="skip the viability bounds")
+    p.add_argument("--out", default="out/map", help="folder (also holds the resumable results)")
+    p.add_argument("--json", help="write the map here")
+    common(p)
+    parallel(p)
+    p.set_defaults(func=cmd_map)
+
+    p = sub.add_parser("sweep", help="push tolerance over a grid of parameters")
+    p.add_argument(
+        "--grid", action="append", default=[], metavar="SECTION.KEY=V1,V2,...", required=True
+    )
+    p.add_argument("--controllers", default="fixed,adaptive")
+    p.add_argument("--direction", default="lateral", help="lateral | diagonal | degrees")
+    p.add_argument("--time", type=float, default=1.95, help="push time [s]")
+    p.add_argument("--out", default="out/sweep")
+    common(p)
+    parallel(p)
+    p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("codegen", help="generate the standalone C MPC (make / CMake, C99 + libm)")
+    p.add_argument("--out", required=True, help="folder to write")
+    common(p)
+    p.set_defaults(func=cmd_codegen)
+
+    p = sub.add_parser("export-qps", help="every tick's QP, solution and active set, as .npz")
+    p.add_argument("--scenario", default="lateral-push", help=" | ".join(SCENARIOS))
+    p.add_argument("--out", required=True, help="FILE.npz")
+    common(p)
+    p.set_defaults(func=cmd_export_qps)
+
+    p = sub.add_parser("bench", help="time every QP backend on the same closed-loop QPs")
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument(
+        "--horizons", default="15,30,60,100", help="N of the C MPC timing (100 builds ~5 min)"
+    )
+    p.add_argument("--c-repeats", type=int, default=20, help="replays of the tick sequence in C")
+    p.add_argument("--cflags", default="-std=c99 -O2", help="compiler flags of the timed C code")
+    p.add_argument("--plot", default=None, help="PNG of the C time against N")
+    p.add_argument("--json", help="write the result here")
+    common(p)
+    p.set_defaults(func=cmd_bench)
+
+    p = sub.add_parser("demo", help="the paper's three scenarios, both schemes, with figures")
+    p.add_argument("--out", default="out/demo")
+    common(p)
+    p.set_defaults(func=cmd_demo)
+
+    add_view_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``walkopt`` console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except WalkoptError as e:
+        print(f"walkopt: error: {e}", file=sys.stderr)
+        return 2

@@ -1,0 +1,77 @@
+/*
+ * walkopt_lmpc: the walking MPC of walkopt (Diedam et al. 2008, adaptive footsteps), generated
+ * as dependency-free C99. One call per sampling period T.
+ *
+ *   walkopt_lmpc_workspace ws;              // caller-owned; no heap, no global state
+ *   walkopt_lmpc_init(&ws);
+ *   status = walkopt_lmpc_step(&ws, &in, &out);
+ *
+ * The QP data of a tick come from CasADi's code generator (walkopt_qp_data.c), applied to the
+ * same casadi.Function the Python MPC solves; the QP is solved by wqp (wqp.c, Goldfarb-Idnani
+ * dual active set, the constant Hessian's factor precomputed at generation time, warm-started
+ * from the previous tick's active set shifted by one sample). Sizes are in walkopt_tables.h.
+ */
+#ifndef WALKOPT_LMPC_H
+#define WALKOPT_LMPC_H
+
+#include "walkopt_tables.h"
+#include "wqp.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define WALKOPT_OK 0          /* solved */
+#define WALKOPT_INFEASIBLE 1  /* the QP has no solution: out holds the fallback */
+#define WALKOPT_MAX_ITER 2    /* iteration limit: out holds the fallback */
+#define WALKOPT_BAD_INPUT 3   /* a null pointer, NaN/inf, a sample outside the walk, ...: out untouched */
+
+typedef struct {
+    int sample;               /* k: time in the gait, t = k T (0 <= k < WALKOPT_TICKS) */
+    double com_x[3];          /* CoM x: position [m], velocity [m/s], acceleration [m/s^2] */
+    double com_y[3];          /* CoM y */
+    const double *footsteps;  /* n_landed x 3 (x, y, yaw): the feet that have landed, F_0 ... F_c */
+    int n_landed;             /* c + 1; must equal the gait's count at this sample */
+    double swing[2];          /* where the foot of the next footstep is now (air or ground) [m] */
+    const double *reference;  /* n_reference x 3 (x, y, yaw): the reference footsteps F_0 ... */
+    int n_reference;          /* >= 2; past the end the last two repeat (steps in place) */
+} walkopt_lmpc_input;
+
+typedef struct {
+    double jerk[2];                   /* the CoM jerk to apply for T [m/s^3], x and y */
+    double footsteps[WALKOPT_M][2];   /* planned footsteps F_{c+1} ... F_{c+M} [m] */
+    double u[WALKOPT_NV];             /* the whole solution (X''', X^f, Y''', Y^f) */
+    int iterations;                   /* QP iterations */
+    int fallback;                     /* 1 when out holds the previous plan shifted (or rest) */
+} walkopt_lmpc_output;
+
+typedef struct {
+    wqp_work qp;
+    double qp_doubles[2 * WALKOPT_NV * WALKOPT_NV + 5 * WALKOPT_NV + WALKOPT_NR];
+    int qp_ints[WALKOPT_NV];
+    double param[WALKOPT_NP];         /* the tick's parameters, in the QP data function's order */
+    double g[WALKOPT_NV], A[WALKOPT_NR * WALKOPT_NV], lba[WALKOPT_NR], uba[WALKOPT_NR];
+    double casadi_w[WALKOPT_CASADI_W + 1];
+    long long casadi_iw[WALKOPT_CASADI_IW + 1];
+    int warm[WALKOPT_NV];
+    int n_warm;
+    int last_sample, last_landed;     /* of the last solution (-1: none) */
+    double last_u[WALKOPT_NV];
+} walkopt_lmpc_workspace;
+
+/* Prepare a workspace; WALKOPT_BAD_INPUT for a null pointer. */
+int walkopt_lmpc_init(walkopt_lmpc_workspace *ws);
+
+/* One tick. On WALKOPT_INFEASIBLE / WALKOPT_MAX_ITER, out holds a defined command: the last
+ * solution shifted to this sample (or zero jerk and the reference footsteps) and out->fallback = 1. */
+int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
+                      walkopt_lmpc_output *out);
+
+/* sizeof(walkopt_lmpc_workspace), for callers that allocate it themselves (e.g. Python). */
+unsigned long walkopt_lmpc_workspace_size(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

@@ -1,0 +1,37 @@
+"""Controllers: one tick of walking MPC from a CoM state and the feet, as a :class:`Plan`.
+
+- :class:`WalkingMPC` (:mod:`~walkopt.controllers.linear`): the paper's linear MPC, footsteps
+  adaptive or fixed, solved by a QP backend of CasADi.
+- :class:`NonlinearMPC` (:mod:`~walkopt.controllers.nonlinear`): footstep orientations free too.
+- :class:`CMPC` (:mod:`~walkopt.controllers.c`): the linear MPC run by the generated C code.
+
+All three derive from :class:`MPCBase` (:mod:`~walkopt.controllers.base`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from walkopt.config import Params
+from walkopt.controllers.base import MPCBase
+from walkopt.controllers.c import CMPC
+from walkopt.controllers.linear import WalkingMPC
+from walkopt.controllers.nonlinear import NonlinearMPC
+from walkopt.controllers.plan import Plan
+from walkopt.formulation.constraints import ConstraintSet
+
+__all__ = ["CMPC", "MPCBase", "NonlinearMPC", "Plan", "WalkingMPC", "make_mpc"]
+
+
+def make_mpc(
+    params: Params,
+    extra_constraints: Sequence[ConstraintSet] = (),
+    solver: str | None = None,
+) -> MPCBase:
+    """The controller ``params`` asks for: nonlinear when ``footsteps.mode`` is nonlinear, the
+    generated C when ``solver.backend`` is c, else the linear MPC (adaptive or fixed)."""
+    if params.footsteps.mode == "nonlinear":
+        return NonlinearMPC(params, extra_constraints, solver)
+    if params.solver.backend == "c":
+        return CMPC(params, extra_constraints)
+    return WalkingMPC(params, extra_constraints, solver)

@@ -1,0 +1,100 @@
+"""The generated C MPC driven from Python through ctypes (``solver.backend = "c"``).
+
+The directory of :func:`walkopt.codegen.generator.generate` is built (:func:`walkopt.codegen.build.build`) as a shared library (``make lib``, cached
+by the configuration's hash) and each tick calls ``walkopt_lmpc_step``. The plan's predicted
+trajectories are computed from the C solution with the Python formulation's ``predict`` Function.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from walkopt.codegen.build import build
+from walkopt.config import Params
+from walkopt.controllers.base import MPCBase
+from walkopt.controllers.plan import Plan
+from walkopt.exceptions import ConfigError
+from walkopt.formulation import Formulation
+from walkopt.formulation.constraints import ConstraintSet
+from walkopt.gait.schedule import FeetState
+from walkopt.model.dynamics import CoMState
+from walkopt.solvers.status import status_text
+
+
+class CMPC(MPCBase):
+    """The linear MPC (adaptive footsteps) solved by the generated C code."""
+
+    def __init__(self, params: Params, extra_constraints: Sequence[ConstraintSet] = ()) -> None:
+        formulation = Formulation(
+            params, tuple(extra_constraints), footsteps_free=True, orientations_free=False
+        )
+        super().__init__(params, extra_constraints, formulation)
+        self.lib = ctypes.CDLL(str(build(params, extra_constraints)))
+        f = formulation
+        nv, m = f.n_variables, f.m
+
+        class Input(ctypes.Structure):
+            _fields_ = [
+                ("sample", ctypes.c_int),
+                ("com_x", ctypes.c_double * 3),
+                ("com_y", ctypes.c_double * 3),
+                ("footsteps", ctypes.POINTER(ctypes.c_double)),
+                ("n_landed", ctypes.c_int),
+                ("swing", ctypes.c_double * 2),
+                ("reference", ctypes.POINTER(ctypes.c_double)),
+                ("n_reference", ctypes.c_int),
+            ]
+
+        class Output(ctypes.Structure):
+            _fields_ = [
+                ("jerk", ctypes.c_double * 2),
+                ("footsteps", ctypes.c_double * (2 * m)),
+                ("u", ctypes.c_double * nv),
+                ("iterations", ctypes.c_int),
+                ("fallback", ctypes.c_int),
+            ]
+
+        self._Input, self._Output = Input, Output
+        self.lib.walkopt_lmpc_workspace_size.restype = ctypes.c_ulong
+        self._ws = ctypes.create_string_buffer(self.lib.walkopt_lmpc_workspace_size())
+        self._reference = np.ascontiguousarray(
+            np.column_stack([self.reference.positions, self.reference.theta])
+        )
+        self.reset()
+        self.last_iterations = 0
+
+    def reset(self) -> None:
+        super().reset()
+        if hasattr(self, "_ws") and self.lib.walkopt_lmpc_init(self._ws) != 0:
+            raise ConfigError("C workspace", "init", "walkopt_lmpc_init returning 0")
+
+    def step(self, k: int, state: CoMState, feet: FeetState) -> tuple[int, np.ndarray, int]:
+        """Call ``walkopt_lmpc_step``: (status, solution u (n,), fallback flag)."""
+        landed = np.ascontiguousarray(np.column_stack([feet.positions, feet.theta]), dtype=float)
+        dp = ctypes.POINTER(ctypes.c_double)
+        inp = self._Input(
+            k,
+            (ctypes.c_double * 3)(*state.x),
+            (ctypes.c_double * 3)(*state.y),
+            landed.ctypes.data_as(dp),
+            len(landed),
+            (ctypes.c_double * 2)(*feet.swing_position),
+            self._reference.ctypes.data_as(dp),
+            len(self._reference),
+        )
+        out = self._Output()
+        status = self.lib.walkopt_lmpc_step(self._ws, ctypes.byref(inp), ctypes.byref(out))
+        self.last_iterations = out.iterations
+        return status, np.array(out.u), out.fallback
+
+    def solve(self, k: int, state: CoMState, feet: FeetState) -> Plan:
+        start = time.perf_counter()
+        status, u, fallback = self.step(k, state, feet)
+        values = self.schedule.parameters(k, state, feet)
+        text = status_text(status) + ("; fallback: C plan shifted" if fallback else "")
+        plan = self.make_plan(k, len(feet.positions) - 1, values, u, status == 0, text, start)
+        return plan
