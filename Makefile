@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 OUT ?= out/demo
 
-.PHONY: demo playback test lint bench clean
+.PHONY: demo playback test lint bench fuzz clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +26,10 @@ lint: $(BIN)/.installed
 
 test: lint
 	$(BIN)/pytest -q
+
+# The CLI fuzz test with many more draws than `make test` runs.
+fuzz: $(BIN)/.installed
+	WALKOPT_FUZZ_EXAMPLES=2000 $(BIN)/pytest -q tests/test_cli_fuzz.py -k every_command
 
 bench: $(BIN)/.installed
 	$(BIN)/walkopt bench

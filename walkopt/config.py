@@ -87,8 +87,20 @@ class RobotParams:
             raise ConfigError("robot.max_swing_speed", self.max_swing_speed, "[forward, lateral]")
         for v in self.max_swing_speed:
             _positive("robot", "max_swing_speed", v)
+        for vertex in self.sole:
+            if not (
+                isinstance(vertex, tuple)
+                and len(vertex) == 2
+                and all(isinstance(v, float) and math.isfinite(v) for v in vertex)
+            ):
+                raise ConfigError("robot.sole", list(self.sole), "a list of [x, y] vertices [m]")
         # The polygon itself (convexity, orientation, margin) is checked by geometry.Sole, in
         # walkopt.gait.feasibility.check_walkable: geometry is built on this module, not under it.
+
+
+# Size bounds, so that a typo cannot start hours of work: 1000 steps is about 900 s of walking,
+# some 9000 ticks (about 10 s of solving at 1 ms per tick).
+MAX_STEPS = 1000
 
 
 @dataclass(frozen=True)
@@ -128,8 +140,12 @@ class GaitParams:
         _positive("gait", "sampling_period", self.sampling_period)
         if not isinstance(self.horizon, int) or self.horizon < 1:
             raise ConfigError("gait.horizon", self.horizon, "an integer >= 1")
-        if not isinstance(self.steps, int) or self.steps < 1:
-            raise ConfigError("gait.steps", self.steps, "an integer >= 1")
+        if not isinstance(self.steps, int) or not 1 <= self.steps <= MAX_STEPS:
+            raise ConfigError(
+                "gait.steps",
+                self.steps,
+                f"an integer from 1 to {MAX_STEPS} (about 900 s of walking)",
+            )
         for n in ("single_support", "double_support", "initial_double_support"):
             _positive("gait", n, getattr(self, n))
             _samples("gait", n, getattr(self, n), self.sampling_period)
@@ -329,6 +345,18 @@ class Params:
             raise ConfigError(
                 "simulation.fine_step", self.simulation.fine_step, f"a divisor of T = {T}"
             )
+        if self.solver.backend == "c":  # the generated C MPC: linear, adaptive, its own solver
+            if self.footsteps.mode != "adaptive":
+                raise ConfigError(
+                    "solver.backend", "c", f"footsteps.mode = adaptive (not {self.footsteps.mode})"
+                )
+            if self.solver.name != SolverParams.name:
+                raise ConfigError(
+                    "solver.name",
+                    self.solver.name,
+                    f"{SolverParams.name} (the default) with solver.backend = c, which solves "
+                    "with walkopt's wqp",
+                )
         # Checks across sections that need the gait or the sole (the reference steps executable,
         # the sole a valid polygon) are in walkopt.gait.feasibility.check_walkable.
 
@@ -379,7 +407,12 @@ def _coerce(name: str, value: Any, default: Any) -> Any:
     if isinstance(default, tuple):
         if not isinstance(value, (list, tuple)):
             raise ConfigError(name, value, "a list")
-        return tuple(tuple(v) if isinstance(v, list) else _coerce(name, v, 0.0) for v in value)
+        return tuple(
+            tuple(_coerce(name, x, 0.0) for x in v)
+            if isinstance(v, list)
+            else _coerce(name, v, 0.0)
+            for v in value
+        )
     if isinstance(default, (bool, str)):
         if not isinstance(value, type(default)):
             raise ConfigError(name, value, f"a {type(default).__name__}")
@@ -416,7 +449,9 @@ def load_params(path: str | Path | None = None, overrides: list[str] | None = No
         if not p.is_file():
             raise ConfigError("--config", str(path), "an existing TOML file")
         try:
-            user = tomllib.loads(p.read_text())
+            user = tomllib.loads(p.read_text(encoding="utf-8"))
+        except UnicodeDecodeError:
+            raise ConfigError("--config", str(path), "a UTF-8 text file") from None
         except tomllib.TOMLDecodeError as e:
             raise ConfigError("--config", str(path), f"valid TOML ({e})") from None
         for section, values in user.items():

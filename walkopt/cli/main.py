@@ -7,15 +7,26 @@ import argparse
 import sys
 from pathlib import Path
 
+from walkopt.analysis.controller_kinds import CONTROLLERS
+from walkopt.analysis.points import BOUNDS
+from walkopt.cli.arguments import (
+    DIRECTIONS,
+    direction,
+    finite_float,
+    float_list,
+    int_in,
+    int_list,
+    name_list,
+    output_dir,
+    output_file,
+)
 from walkopt.cli.output import progress
 from walkopt.cli.view import add_view_parser
 from walkopt.config import Params, load_params
 from walkopt.exceptions import ConfigError, WalkoptError
-from walkopt.gait.feasibility import check_walkable
+from walkopt.gait.feasibility import MAX_HORIZON, check_walkable
 from walkopt.simulation.run_files import write_json
 from walkopt.simulation.scenarios import SCENARIOS, load_scenario_params, with_mode
-
-DIRECTIONS = {"lateral": 90.0, "diagonal": 135.0}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -48,17 +59,21 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         params = params.with_overrides({"push.mass_ratio": args.push_mass_ratio})
     result = run_scenario(params, args.scenario, args.footsteps)
     s = result.summary
+    solves = (
+        f"median solve {s['solve_time_median_s'] * 1e6:.0f} us over {s['ticks']} ticks"
+        if s["ticks"]
+        else f"no tick solved ({s['fall_detail']})"
+    )
     print(
         f"{args.scenario} ({result.params.footsteps.mode}): "
         + (f"fell ({s['fall_reason']}) at {s['fall_time_s']:.2f} s" if s["fell"] else "walked")
-        + f", max footstep deviation {s['max_footstep_deviation_m'] * 1000:.1f} mm, "
-        f"median solve {s['solve_time_median_s'] * 1e6:.0f} us over {s['ticks']} ticks"
+        + f", max footstep deviation {s['max_footstep_deviation_m'] * 1000:.1f} mm, {solves}"
     )
     if args.out:
-        for p in write_run(result, Path(args.out)):
+        for p in write_run(result, args.out):
             print(f"wrote {p}")
     if args.json:
-        print(f"wrote {write_json(s, Path(args.json))}")
+        print(f"wrote {write_json(s, args.json)}")
     return 0
 
 
@@ -86,7 +101,7 @@ def cmd_push_tolerance(args: argparse.Namespace) -> int:
         + (f"{out['ratio']:.2f}" if out["ratio"] else "-")
     )
     if args.json:
-        print(f"wrote {write_json(out, Path(args.json))}")
+        print(f"wrote {write_json(out, args.json)}")
     return 0
 
 
@@ -94,7 +109,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from walkopt.analysis.demo import run_demo
 
     params = _params(args)
-    out = Path(args.out)
+    out = args.out
     written = run_demo(params, out, progress)
     print(f"\nsummary ({out / 'summary.md'}):\n")
     print((out / "summary.md").read_text())
@@ -118,7 +133,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     progress("nonlinear MPC, closed loop on the turning scenarios:")
     result["nonlinear"] = run_nonlinear_bench(progress)
     print(nonlinear_table(result["nonlinear"]))
-    horizons = tuple(int(n) for n in args.horizons.split(","))
+    horizons = tuple(args.horizons)
     progress("generated C MPC in a C loop, and DAQP / quadprog on the same QPs:")
     # The peers are timed right after our N = 15 (the QPs they share), before the larger builds.
     first, rest = horizons[:1], horizons[1:]
@@ -129,9 +144,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
         result["c"]["horizons"].update(more["horizons"])
     print(c_table(result["c"], result["peers"]))
     if args.plot:
-        print(f"wrote {plot_horizons(result['c'], Path(args.plot))}")
+        print(f"wrote {plot_horizons(result['c'], args.plot)}")
     if args.json:
-        print(f"wrote {write_json(result, Path(args.json))}")
+        print(f"wrote {write_json(result, args.json)}")
     return 0
 
 
@@ -139,7 +154,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from walkopt.analysis.compare import compare, compare_table
 
     params = _params(args)
-    out = Path(args.out) if args.out else None
+    out = args.out
     result = compare(params, args.scenario, out, tolerance=not args.no_tolerance, progress=progress)
     print(compare_table(result))
     if "push_tolerance_ratio_nonlinear_to_linear" in result:
@@ -149,17 +164,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if "figure" in result:
         print(f"wrote {result['figure']}")
     if args.json:
-        print(f"wrote {write_json(result, Path(args.json))}")
+        print(f"wrote {write_json(result, args.json)}")
     return 0
-
-
-def _direction(text: str) -> float:
-    if text in DIRECTIONS:
-        return DIRECTIONS[text]
-    try:
-        return float(text)
-    except ValueError:
-        raise ConfigError("--direction", text, "lateral | diagonal | an angle in degrees") from None
 
 
 def cmd_viability(args: argparse.Namespace) -> int:
@@ -167,7 +173,7 @@ def cmd_viability(args: argparse.Namespace) -> int:
     from walkopt.analysis.viability import viability_bound
 
     params = _params(args)
-    direction = _direction(args.direction)
+    direction = args.direction
     t = params.push.time if args.time is None else args.time
     out: dict = {"direction_deg": direction, "push_time_s": t}
     for mode, free in (("fixed", False), ("adaptive", True)):
@@ -185,7 +191,7 @@ def cmd_viability(args: argparse.Namespace) -> int:
             )
         print(line)
     if args.json:
-        print(f"wrote {write_json(out, Path(args.json))}")
+        print(f"wrote {write_json(out, args.json)}")
     return 0
 
 
@@ -193,9 +199,7 @@ def cmd_map(args: argparse.Namespace) -> int:
     from walkopt.analysis.push_map import run_map
 
     params = _params(args)
-    controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
-    times = [float(t) for t in args.times.split(",")] if args.times else None
-    out = Path(args.out)
+    controllers, times, out = args.controllers, args.times, args.out
     result = run_map(params, controllers, args.directions, times, bounds=not args.no_bound,
                      out=out, workers=args.workers, scheduler=args.scheduler, progress=progress)  # fmt: skip
     print((out / "map.md").read_text())
@@ -203,7 +207,7 @@ def cmd_map(args: argparse.Namespace) -> int:
         print(f"wrote {f}")
     print(f"wrote {out / 'map.csv'}")
     if args.json:
-        print(f"wrote {write_json(result, Path(args.json))}")
+        print(f"wrote {write_json(result, args.json)}")
     return 0
 
 
@@ -211,9 +215,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from walkopt.analysis.parameter_sweep import run_sweep
 
     params = _params(args)
-    controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
-    out = Path(args.out)
-    result = run_sweep(params, args.grid, controllers, _direction(args.direction), args.time,
+    controllers, out = args.controllers, args.out
+    result = run_sweep(params, args.grid, controllers, args.direction, args.time,
                        out, args.workers, args.scheduler, progress)  # fmt: skip
     print(result["table"])
     for f in result["files"]:
@@ -224,7 +227,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 def cmd_export_qps(args: argparse.Namespace) -> int:
     from walkopt.analysis.qp_export import export_qps
 
-    info = export_qps(_params(args), args.scenario, Path(args.out))
+    info = export_qps(_params(args), args.scenario, args.out)
     print(
         f"wrote {info['path']}: {info['ticks']} QPs, {info['variables']} variables, {info['rows']} rows"
     )
@@ -234,7 +237,7 @@ def cmd_export_qps(args: argparse.Namespace) -> int:
 def cmd_codegen(args: argparse.Namespace) -> int:
     from walkopt.codegen.generator import generate
 
-    out = generate(Path(args.out), _params(args))
+    out = generate(args.out, _params(args))
     print(f"wrote {out}: `make -C {out} run` builds and runs the C closed loop (C99 + libm)")
     return 0
 
@@ -255,53 +258,72 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--backend", choices=["casadi", "c"], default=None, help="c: the generated C MPC"
     )
-    p.add_argument("--push-dv", type=float, default=None, help="push magnitude [m/s]")
-    p.add_argument("--push-mass-ratio", type=float, default=None, help="ball mass / robot mass")
-    p.add_argument("--out", help="folder for plots and CSV files")
-    p.add_argument("--json", help="write the summary here")
+    p.add_argument("--push-dv", type=finite_float, default=None, help="push magnitude [m/s]")
+    p.add_argument(
+        "--push-mass-ratio", type=finite_float, default=None, help="ball mass / robot mass"
+    )
+    p.add_argument("--out", type=output_dir, help="folder for plots and CSV files")
+    p.add_argument("--json", type=output_file(), help="write the summary here")
     common(p)
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("push-tolerance", help="bisect the largest recoverable push, both schemes")
     p.add_argument("--direction", choices=list(DIRECTIONS), default="lateral")
-    p.add_argument("--time", type=float, default=None, help="push time [s] (default push.time)")
-    p.add_argument("--json", help="write the result here")
+    p.add_argument(
+        "--time", type=finite_float, default=None, help="push time [s] (default push.time)"
+    )
+    p.add_argument("--json", type=output_file(), help="write the result here")
     common(p)
     p.set_defaults(func=cmd_push_tolerance)
 
     p = sub.add_parser("compare", help="linear (θ planned) vs nonlinear (θ free) on one scenario")
     p.add_argument("--scenario", default="turn", help=" | ".join(SCENARIOS))
-    p.add_argument("--out", help="folder for the side-by-side figure")
-    p.add_argument("--json", help="write the comparison here")
+    p.add_argument("--out", type=output_dir, help="folder for the side-by-side figure")
+    p.add_argument("--json", type=output_file(), help="write the comparison here")
     p.add_argument("--no-tolerance", action="store_true", help="skip the push-tolerance bisection")
     common(p)
     p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("viability", help="the best push any controller could absorb, vs ours")
-    p.add_argument("--direction", default="lateral", help="lateral | diagonal | degrees")
-    p.add_argument("--time", type=float, default=None, help="push time [s] (default push.time)")
+    p.add_argument("--direction", type=direction, default=90.0, help="lateral | diagonal | degrees")
+    p.add_argument(
+        "--time", type=finite_float, default=None, help="push time [s] (default push.time)"
+    )
     p.add_argument("--no-tolerance", action="store_true", help="only the bounds")
-    p.add_argument("--json", help="write the result here")
+    p.add_argument("--json", type=output_file(), help="write the result here")
     common(p)
     p.set_defaults(func=cmd_viability)
 
     def parallel(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+        p.add_argument(
+            "--workers", type=int_in(1, 1024), default=None, help="local processes (default: cores)"
+        )
         p.add_argument(
             "--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786"
         )
 
     p = sub.add_parser("map", help="push tolerance over directions x push times, vs the bound")
-    p.add_argument("--controllers", default="fixed,adaptive", help="fixed,adaptive[,nonlinear]")
-    p.add_argument("--directions", type=int, default=16)
+    p.add_argument(
+        "--controllers",
+        type=name_list((*CONTROLLERS, *BOUNDS)),
+        default=["fixed", "adaptive"],
+        help=",".join(CONTROLLERS),
+    )
+    p.add_argument("--directions", type=int_in(1, 360), default=16)
     p.add_argument(
         "--times",
+        type=float_list,
         default=None,
         help="push times [s], comma-separated (default: every sample of step 2)",
     )
     p.add_argument("--no-bound", action="store_true", help="skip the viability bounds")
-    p.add_argument("--out", default="out/map", help="folder (also holds the resumable results)")
-    p.add_argument("--json", help="write the map here")
+    p.add_argument(
+        "--out",
+        type=output_dir,
+        default=Path("out/map"),
+        help="folder (also holds the resumable results)",
+    )
+    p.add_argument("--json", type=output_file(), help="write the map here")
     common(p)
     parallel(p)
     p.set_defaults(func=cmd_map)
@@ -310,39 +332,51 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--grid", action="append", default=[], metavar="SECTION.KEY=V1,V2,...", required=True
     )
-    p.add_argument("--controllers", default="fixed,adaptive")
-    p.add_argument("--direction", default="lateral", help="lateral | diagonal | degrees")
-    p.add_argument("--time", type=float, default=1.95, help="push time [s]")
-    p.add_argument("--out", default="out/sweep")
+    p.add_argument(
+        "--controllers",
+        type=name_list(CONTROLLERS),
+        default=["fixed", "adaptive"],
+        help=",".join(CONTROLLERS),
+    )
+    p.add_argument("--direction", type=direction, default=90.0, help="lateral | diagonal | degrees")
+    p.add_argument("--time", type=finite_float, default=1.95, help="push time [s]")
+    p.add_argument("--out", type=output_dir, default=Path("out/sweep"))
     common(p)
     parallel(p)
     p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("codegen", help="generate the standalone C MPC (make / CMake, C99 + libm)")
-    p.add_argument("--out", required=True, help="folder to write")
+    p.add_argument("--out", type=output_dir, required=True, help="folder to write")
     common(p)
     p.set_defaults(func=cmd_codegen)
 
     p = sub.add_parser("export-qps", help="every tick's QP, solution and active set, as .npz")
     p.add_argument("--scenario", default="lateral-push", help=" | ".join(SCENARIOS))
-    p.add_argument("--out", required=True, help="FILE.npz")
+    p.add_argument("--out", type=output_file(".npz"), required=True, help="FILE.npz")
     common(p)
     p.set_defaults(func=cmd_export_qps)
 
     p = sub.add_parser("bench", help="time every QP backend on the same closed-loop QPs")
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--repeats", type=int_in(1, 1000), default=3)
     p.add_argument(
-        "--horizons", default="15,30,60,100", help="N of the C MPC timing (100 builds ~5 min)"
+        "--horizons",
+        type=int_list(1, MAX_HORIZON),
+        default=[15, 30, 60, 100],
+        help="N of the C MPC timing (100 builds ~5 min)",
     )
-    p.add_argument("--c-repeats", type=int, default=20, help="replays of the tick sequence in C")
+    p.add_argument(
+        "--c-repeats", type=int_in(1, 100000), default=20, help="replays of the tick sequence in C"
+    )
     p.add_argument("--cflags", default="-std=c99 -O2", help="compiler flags of the timed C code")
-    p.add_argument("--plot", default=None, help="PNG of the C time against N")
-    p.add_argument("--json", help="write the result here")
+    p.add_argument(
+        "--plot", type=output_file(".png"), default=None, help="PNG of the C time against N"
+    )
+    p.add_argument("--json", type=output_file(), help="write the result here")
     common(p)
     p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("demo", help="the paper's three scenarios, both schemes, with figures")
-    p.add_argument("--out", default="out/demo")
+    p.add_argument("--out", type=output_dir, default=Path("out/demo"))
     common(p)
     p.set_defaults(func=cmd_demo)
 
@@ -356,5 +390,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.func(args)
     except WalkoptError as e:
-        print(f"walkopt: error: {e}", file=sys.stderr)
-        return 2
+        message = str(e)
+    except OSError as e:  # a file or a connection that went away after the arguments were checked
+        message = f"{e.filename or ''}: {e.strerror or e}".lstrip(": ")
+    except KeyboardInterrupt:
+        message = "interrupted"
+    print(f"walkopt: error: {' '.join(message.split())}", file=sys.stderr)
+    return 2

@@ -25,6 +25,7 @@ from walkopt.exceptions import ConfigError
 from walkopt.formulation import Formulation
 from walkopt.formulation.constraints import ConstraintSet
 from walkopt.formulation.horizon import ParameterSymbols
+from walkopt.gait.feasibility import check_walkable
 from walkopt.gait.schedule import Schedule
 
 # The C templates, solver core and harnesses: the top-level codegen/ folder, reached through the
@@ -57,7 +58,7 @@ def generate(
     extra_constraints: tuple[ConstraintSet, ...] = (),
 ) -> Path:
     """Write the C MPC of ``params`` (linear, footsteps adaptive) into ``out``; returns ``out``."""
-    params = params or Params()
+    params = check_walkable(params or Params())
     if params.footsteps.mode != "adaptive":
         raise ConfigError("footsteps.mode", params.footsteps.mode, "adaptive (the C MPC's scheme)")
     f = Formulation(params, extra_constraints, footsteps_free=True, orientations_free=False)

@@ -14,6 +14,7 @@ from walkopt.config import Params
 from walkopt.controllers.plan import Plan
 from walkopt.formulation import Formulation
 from walkopt.formulation.constraints import ConstraintSet
+from walkopt.gait.feasibility import check_walkable
 from walkopt.gait.schedule import FeetState, Schedule
 from walkopt.model.dynamics import CoMState
 
@@ -28,7 +29,7 @@ class MPCBase:
         extra_constraints: Sequence[ConstraintSet],
         formulation: Formulation,
     ) -> None:
-        self.params = params
+        self.params = check_walkable(params)
         self.extra_constraints = tuple(extra_constraints)
         self.formulation = formulation
         self.schedule = Schedule.from_params(params, formulation.sole, formulation.N, formulation.m)
