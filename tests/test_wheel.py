@@ -1,6 +1,7 @@
 """What a user installs from the wheel works outside the checkout: the wheel is built, installed
 into a fresh virtual environment, and its `walkopt codegen` generates a C MPC that builds and runs."""
 
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -12,9 +13,15 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def test_wheel_carries_the_c_sources_and_generates_a_c_mpc(tmp_path):
+    src = tmp_path / "src"  # built from a copy: the build leaves build/ and *.egg-info behind
+    skip = shutil.ignore_patterns("__pycache__", "*.egg-info")
+    for name in ("walkopt", "codegen"):
+        shutil.copytree(REPO / name, src / name, symlinks=True, ignore=skip)
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy(REPO / name, src / name)
     dist = tmp_path / "dist"
     r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps",
-                        "-q", "-w", str(dist), str(REPO)], capture_output=True, text=True, timeout=300)  # fmt: skip
+                        "-q", "-w", str(dist), str(src)], capture_output=True, text=True, timeout=300)  # fmt: skip
     assert r.returncode == 0, r.stderr
     (wheel,) = dist.glob("walkopt-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
