@@ -8,14 +8,16 @@ For a push direction and time, a run with velocity change ``dv`` is recovered wh
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 from walkopt.config import Params
 from walkopt.controllers import MPCBase, make_mpc
+from walkopt.exceptions import ConfigError
 from walkopt.simulation.closed_loop import SimulationResult, simulate
 from walkopt.simulation.metrics import judge_fall, sole_distances
-from walkopt.simulation.push import Push, mass_ratio_of_dv
+from walkopt.simulation.push import Push, check_push_time, mass_ratio_of_dv
 
 
 @dataclass(frozen=True)
@@ -57,8 +59,20 @@ def push_tolerance(
     tol: float = 0.005,
     progress: Callable[[str], None] | None = None,
 ) -> Tolerance:
-    """Bisect the largest recoverable ``dv`` in [0, dv_max] [m/s] for one controller."""
+    """Bisect the largest recoverable ``dv`` in [0, dv_max] [m/s] for one controller.
+
+    Raises:
+        ConfigError: a push time outside :func:`~walkopt.simulation.push.push_window`, a direction
+            that is not finite, ``dv_max`` or ``tol`` not a finite positive number (checked before
+            any computation).
+    """
     t = params.push.time if push_time is None else push_time
+    check_push_time(params, t)
+    Push.from_direction(t, direction_deg, 0.0)  # checks the direction
+    if not isinstance(dv_max, (int, float)) or not 0 < dv_max < math.inf:
+        raise ConfigError("dv_max", dv_max, "a finite number > 0 [m/s]")
+    if not isinstance(tol, (int, float)) or not 0 < tol < math.inf:
+        raise ConfigError("tol", tol, "a finite number > 0 [m/s]")
     mpc, unperturbed = controller(params)
     lo, hi, runs, reason = 0.0, dv_max, 0, None
     ok, why = recovers(params, Push.from_direction(t, direction_deg, hi), mpc, unperturbed)

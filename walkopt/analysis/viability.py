@@ -1,8 +1,10 @@
 """The viability bound: the largest push that *any* controller could absorb under our constraints.
 
 For a push of direction d at time t_p, take the state of the unperturbed closed loop just before the
-push and the jerk already applied in that sampling interval. After the push of size s the state at
-the next sample is affine in s. From there, over the rest of the walk (to its end, standing in the
+push, with the push convention of the closed loop (:func:`walkopt.simulation.push.push_instant`,
+docs/guarantees.md): at a sample instant the push of size s is felt before that sample's decision,
+so the LP decides from that sample, at the pushed state; inside an interval the jerk already
+applied in that interval goes on, and the state at the next sample is affine in s. From there, over the rest of the walk (to its end, standing in the
 final double support), look for *any* jerks and footsteps that satisfy the constraints our MPCs
 satisfy: CoP in the shrunk sole at every sample (26)-(28), relative placement, and the swing speed
 (30) for every step (``all``: what a closed loop that respects (30) on the next step realises), and
@@ -25,11 +27,14 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
+from walkopt.analysis.push_tolerance import controller
 from walkopt.config import Params
+from walkopt.exceptions import ConfigError
 from walkopt.formulation import Formulation
 from walkopt.gait.schedule import FeetState, Schedule
 from walkopt.model.dynamics import LIPM, CoMState
 from walkopt.simulation.closed_loop import SimulationResult
+from walkopt.simulation.push import check_push_time, push_offset
 
 S_MAX = 3.0  # m/s, beyond any push a walking LIPM survives
 
@@ -54,22 +59,32 @@ def viability_bound(
     unperturbed: SimulationResult | None = None,
 ) -> ViabilityBound:
     """The largest CoM velocity change [m/s] toward ``direction_deg`` at ``push_time`` [s] from
-    which the constraints can still be satisfied and the robot captured (see the module doc)."""
+    which the constraints can still be satisfied and the robot captured (see the module doc).
+
+    Raises:
+        ConfigError: ``push_time`` outside :func:`~walkopt.simulation.push.push_window` or a
+            direction that is not finite (checked before any computation).
+    """
+    if not isinstance(direction_deg, (int, float, np.number)) or not math.isfinite(direction_deg):
+        raise ConfigError("direction_deg", direction_deg, "a finite angle in degrees")
+    kp, i_push = check_push_time(params, push_time)
     mode = "adaptive" if footsteps_free else "fixed"
     base = replace(params, footsteps=replace(params.footsteps, mode=mode))
-    from walkopt.analysis.push_tolerance import controller
-
     mpc, run = controller(base)
     unperturbed = unperturbed or run
     T = base.gait.sampling_period
-    kp = int(math.floor(push_time / T + 1e-9))
-    tau = push_time - kp * T
-    k1 = kp + 1
-    model = LIPM(base.robot.com_height, base.robot.gravity)
-    x_push = model.step(unperturbed.states[kp], unperturbed.jerks[kp], tau)
-    x1 = model.step(x_push, unperturbed.jerks[kp], T - tau)  # (3, 2) at s = 0
+    n_sub = round(T / base.simulation.fine_step)
     a = math.radians(direction_deg)
-    dstate = np.outer([T - tau, 1.0, 0.0], [math.cos(a), math.sin(a)])  # d x̂(k1) / d s
+    if i_push == 0:  # at sample kp: felt before its decision, which the LP makes
+        k1, tau = kp, 0.0
+        x1 = unperturbed.states[kp]
+        dstate = np.outer([0.0, 1.0, 0.0], [math.cos(a), math.sin(a)])  # d x̂(k1) / d s
+    else:  # inside interval kp: its jerk goes on to sample kp + 1
+        k1, tau = kp + 1, push_offset(push_time, kp, i_push, T, n_sub)
+        model = LIPM(base.robot.com_height, base.robot.gravity)
+        x_push = model.step(unperturbed.states[kp], unperturbed.jerks[kp], tau)
+        x1 = model.step(x_push, unperturbed.jerks[kp], T - tau)  # (3, 2) at s = 0
+        dstate = np.outer([T - tau, 1.0, 0.0], [math.cos(a), math.sin(a)])  # d x̂(k1) / d s
 
     end = mpc.timing.end_sample
     n = end - k1
@@ -84,9 +99,7 @@ def viability_bound(
     feet = FeetState(
         unperturbed.footsteps[: c + 1],
         unperturbed.theta[: c + 1],
-        unperturbed.fine_swing[
-            min(k1 * round(T / base.simulation.fine_step), len(unperturbed.fine_swing) - 1)
-        ],
+        unperturbed.fine_swing[min(k1 * n_sub, len(unperturbed.fine_swing) - 1)],
     )
     values = schedule.parameters(k1, CoMState(x1[:, 0], x1[:, 1]), feet)
     p0 = f.pack(values)

@@ -1,8 +1,11 @@
 """Closed loop: solve every T, apply the first jerk, integrate the LIPM exactly, move the feet.
 
 Between ticks the CoM follows the exact solution of (1) under constant jerk, recorded on a fine grid
-(``simulation.fine_step``, 5 ms by default) on which the true CoP (4) is later checked. A push is
-applied at its exact time, inside an interval if need be. The swing foot moves in a straight line
+(``simulation.fine_step``, 5 ms by default) on which the true CoP (4) is later checked. A push acts
+once, at the first fine-grid instant at or after its time (:func:`walkopt.simulation.push.push_instant`),
+inside an interval if need be; at a sample instant it is felt before that sample's MPC decision
+(docs/guarantees.md, "The push convention"). The state recorded at that instant is the pushed one.
+The swing foot moves in a straight line
 toward the latest planned footstep so that it arrives at touchdown, which respects (30) whenever the
 plan does; it lands exactly on the last plan's footstep.
 """
@@ -16,10 +19,11 @@ import numpy as np
 
 from walkopt.config import Params
 from walkopt.controllers import MPCBase, make_mpc
+from walkopt.exceptions import ConfigError
 from walkopt.formulation.constraints import ConstraintSet
 from walkopt.gait.schedule import FeetState
 from walkopt.model.dynamics import LIPM, CoMState
-from walkopt.simulation.push import Push
+from walkopt.simulation.push import Push, check_push_time, push_offset
 
 
 @dataclass
@@ -85,7 +89,14 @@ def simulate(
     ``simulation.fall_distance`` from every support foot; both are recorded, not raised.
     ``qp_log``, if given, receives each tick's QP data (H, g, A, lba, uba); ``plan_log`` each
     tick's :class:`~walkopt.controllers.plan.Plan`.
+
+    Raises:
+        ConfigError: ``push`` is not a :class:`Push`, or its time is outside
+            :func:`~walkopt.simulation.push.push_window` (checked before any computation).
     """
+    if push is not None and not isinstance(push, Push):
+        raise ConfigError("push", push, "a walkopt Push or None")
+    k_push, i_push = check_push_time(params, push.time) if push is not None else (-1, -1)
     mpc = mpc or make_mpc(params, extra_constraints, solver)
     mpc.reset()
     timing, model = mpc.timing, LIPM(params.robot.com_height, params.robot.gravity)
@@ -102,6 +113,10 @@ def simulate(
     fall_distance = params.simulation.fall_distance
 
     for k in range(timing.end_sample):
+        if k == k_push and i_push == 0:  # at a sample instant: felt before this decision
+            x = x.copy()
+            x[1] += push.dv
+            states[-1] = x.copy()
         feet = FeetState(np.array(positions), np.array(thetas), swing.copy())
         plan = mpc.solve(k, CoMState(x[:, 0], x[:, 1]), feet)
         if qp_log is not None:
@@ -124,12 +139,12 @@ def simulate(
         else:  # stopped: no foot leaves the ground again
             touchdown = liftoff = timing.end_sample + 1
 
-        # Fine grid over [kT, (k+1)T], the push applied at its exact time.
+        # Fine grid over [kT, (k+1)T], a push inside the interval applied at its fine instant.
         taus = np.arange(n_sub + (1 if k == timing.end_sample - 1 else 0)) * (T / n_sub)
-        tau_push = push.time - k * T if push is not None else -1.0
-        pushed_now = 0 <= tau_push < T
-        for tau in taus:
-            if pushed_now and tau > tau_push:
+        pushed_now = k == k_push and i_push > 0
+        tau_push = push_offset(push.time, k, i_push, T, n_sub) if pushed_now else -1.0
+        for n, tau in enumerate(taus):
+            if pushed_now and n >= i_push:
                 mid = model.step(x, jerk, tau_push)
                 mid[1] += push.dv
                 fine_x.append(model.step(mid, jerk, tau - tau_push))

@@ -4,6 +4,12 @@ Ball impact (paper section VI, FORMULATION.md §8): a ball falls 0.5 m around a 
 CoM horizontally; plastic impact with full transfer of momentum gives
 
     Δv = r v_b / (1 + r),   v_b = √(2 g · 0.5) ≈ 3.13 m/s,   r = ball mass / robot mass.
+
+The push convention (docs/guarantees.md), shared by the closed loop and the viability LP: a push
+acts once, at the first fine-grid instant at or after its time (:func:`push_instant`; a time within
+``TIME_TOL_S`` of an instant is that instant). A push at a sample instant is felt before that
+sample's MPC decision. A push is allowed from the start of the walk to its last decision
+(:func:`check_push_time`): later, no controller would answer it.
 """
 
 from __future__ import annotations
@@ -13,10 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from walkopt.config import PushParams
+from walkopt.config import Params, PushParams
 from walkopt.exceptions import ConfigError
+from walkopt.gait.timing import GaitTiming
 
 BALL_DROP_HEIGHT_M = 0.5
+TIME_TOL_S = 1e-9  # a push time this close to a fine-grid instant is at that instant
 
 
 def ball_speed(gravity: float = 9.81) -> float:
@@ -46,6 +54,18 @@ class Push:
     time: float
     dv: np.ndarray
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.time, (int, float, np.number)) or not math.isfinite(self.time):
+            raise ConfigError("push.time", self.time, "a finite time [s]")
+        dv = np.asarray(self.dv, dtype=float)
+        if dv.shape != (2,):
+            shown = dv.tolist() if dv.size <= 6 else f"an array of shape {dv.shape}"
+            raise ConfigError("push.dv", shown, "a 2-vector (dvx, dvy) [m/s], shape (2,)")
+        if not np.all(np.isfinite(dv)):
+            raise ConfigError("push.dv", dv.tolist(), "finite components [m/s] (no NaN or inf)")
+        object.__setattr__(self, "time", float(self.time))
+        object.__setattr__(self, "dv", dv)
+
     @property
     def magnitude(self) -> float:
         return float(np.linalg.norm(self.dv))
@@ -53,6 +73,12 @@ class Push:
     @staticmethod
     def from_direction(time: float, direction_deg: float, magnitude: float) -> Push:
         """A push of ``magnitude`` [m/s] toward ``direction_deg`` (0 = +x, 90 = +y)."""
+        if not isinstance(magnitude, (int, float, np.number)) or not 0 <= magnitude < math.inf:
+            raise ConfigError("push.magnitude", magnitude, "a finite number >= 0 [m/s]")
+        if not isinstance(direction_deg, (int, float, np.number)) or not math.isfinite(
+            direction_deg
+        ):
+            raise ConfigError("push.direction_deg", direction_deg, "a finite angle in degrees")
         a = math.radians(direction_deg)
         return Push(time, magnitude * np.array([math.cos(a), math.sin(a)]))
 
@@ -63,3 +89,45 @@ class Push:
         if magnitude == 0:
             return None
         return Push.from_direction(push.time, push.direction_deg, magnitude)
+
+
+def push_instant(time: float, sampling_period: float, n_sub: int) -> tuple[int, int]:
+    """(sample k, fine index i in [0, n_sub)) of the first fine-grid instant ``k T + i T/n_sub``
+    at or after ``time`` [s], a time within ``TIME_TOL_S`` of an instant counting as that instant.
+    ``i == 0``: the push is at sample k, felt before its MPC decision."""
+    h = sampling_period / n_sub
+    j = max(0, math.ceil((time - TIME_TOL_S) / h))
+    return divmod(j, n_sub)
+
+
+def push_offset(time: float, sample: int, index: int, sampling_period: float, n_sub: int) -> float:
+    """Offset [s] in interval ``sample`` of the fine instant ``index`` that ``time`` acts at
+    (:func:`push_instant`): ``time - sample T`` itself when that is the instant to within
+    ``TIME_TOL_S`` (the figures of pushes on the grid stay bit for bit), else the instant."""
+    grid = index * (sampling_period / n_sub)
+    own = time - sample * sampling_period
+    return own if abs(own - grid) <= TIME_TOL_S else grid
+
+
+def push_window(params: Params) -> tuple[float, float]:
+    """First and last allowed push time [s]: the start of the walk and its last MPC decision."""
+    timing = GaitTiming.from_params(params.gait)
+    return 0.0, (timing.end_sample - 1) * timing.T
+
+
+def check_push_time(params: Params, time: float) -> tuple[int, int]:
+    """``push_instant`` of ``time`` after checking that it lies in :func:`push_window`; raises
+    :class:`ConfigError` (``push.time``, its value, the range) otherwise."""
+    first, last = push_window(params)
+    T = params.gait.sampling_period
+    n_sub = round(T / params.simulation.fine_step)
+    allowed = (
+        f"{first:g} <= time <= {last:g} s (from the start of the walk to its last MPC decision, "
+        f"sample {round(last / T)})"
+    )
+    if not isinstance(time, (int, float, np.number)) or not math.isfinite(time):
+        raise ConfigError("push.time", time, allowed)
+    k, i = push_instant(time, T, n_sub)
+    if time < first - TIME_TOL_S or k * n_sub + i > round(last / T) * n_sub:
+        raise ConfigError("push.time", time, allowed)
+    return k, i
