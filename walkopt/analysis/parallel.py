@@ -18,6 +18,7 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from walkopt.analysis.points import Point, evaluate
+from walkopt.analysis.push_tolerance import progress_bar
 from walkopt.config import Params
 from walkopt.exceptions import ConfigError
 
@@ -37,7 +38,7 @@ def load_done(path: Path | None) -> dict[str, dict]:
 
 
 def _progress_line(n_done: int, n_total: int, n_new: int, started: float) -> str:
-    """A progress bar; the time left extrapolates from the ``n_new`` points computed this run."""
+    """A progress line; the time left extrapolates from the ``n_new`` points computed this run."""
     elapsed = time.perf_counter() - started
     width = 30
     filled = int(width * n_done / max(n_total, 1))
@@ -59,6 +60,8 @@ def run_points(
     Args:
         workers: local processes (default: the number of cores; 1 runs in this process).
         scheduler: address of a Dask scheduler; when given, the points run on that cluster.
+        progress: receives the "resuming" line and, when stderr is not a terminal (no bar is
+            shown), one line per finished point. Default: the resuming line on stderr.
     """
     points = list(points)
     base = params.to_dict()
@@ -78,14 +81,17 @@ def run_points(
         sink.write("\n")  # the last run was cut mid-line: start a fresh one
 
     n_resumed = n_total - len(todo)
+    bar = progress_bar(n_total, "points", initial=n_resumed, unit="point")
 
     def record(row: dict) -> None:
         done[row["key"]] = row
         if sink is not None:
             sink.write(json.dumps(row) + "\n")
             sink.flush()
-        n_done = len([p for p in points if p.key in done])
-        say(_progress_line(n_done, n_total, n_done - n_resumed, started))
+        bar.update()
+        if progress is not None and bar.disable:
+            n_done = len([p for p in points if p.key in done])
+            progress(_progress_line(n_done, n_total, n_done - n_resumed, started))
 
     try:
         if len(done):
@@ -101,6 +107,7 @@ def run_points(
                 for fut in cf.as_completed(futures):
                     record(fut.result())
     finally:
+        bar.close()
         if sink is not None:
             sink.close()
     return [done[p.key] for p in points]

@@ -45,7 +45,7 @@ def evaluate(point: Point, base: dict) -> dict:
         value, extra = b.max_dv_mps, {"status": b.status}
     else:
         tol = push_tolerance(
-            controller_params(params, point.kind), point.direction_deg, point.push_time
+            controller_params(params, point.kind), point.direction_deg, point.push_time, bar=False
         )
         value, extra = tol.max_dv_mps, {"fall_reason_above": tol.first_fall_reason}
     return {**asdict(point), "overrides": list(point.overrides), "key": point.key,

@@ -9,8 +9,11 @@ from __future__ import annotations
 
 import functools
 import math
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
+
+from tqdm import tqdm
 
 from walkopt.config import Params
 from walkopt.controllers import MPCBase, make_mpc
@@ -29,6 +32,13 @@ class Tolerance:
     mass_ratio: float
     first_fall_reason: str | None
     runs: int
+
+
+def progress_bar(total: int, desc: str, *, initial: int = 0, unit: str = "run", show=None) -> tqdm:
+    """One progress line with an ETA on stderr; ``show=None``: only when stderr is a terminal
+    (tqdm's ``disable=None``), ``False``: never."""
+    return tqdm(total=total, initial=initial, desc=desc, unit=unit, file=sys.stderr,
+                disable=None if show is None else not show, dynamic_ncols=True)  # fmt: skip
 
 
 @functools.lru_cache(maxsize=16)
@@ -58,8 +68,13 @@ def push_tolerance(
     dv_max: float = 1.5,
     tol: float = 0.005,
     progress: Callable[[str], None] | None = None,
+    *,
+    bar: bool | None = None,
 ) -> Tolerance:
     """Bisect the largest recoverable ``dv`` in [0, dv_max] [m/s] for one controller.
+
+    Progress: a bar on stderr when it is a terminal (``bar=None``; ``False``: never); when there is
+    no bar, ``progress`` (if given) receives one line per run instead.
 
     Raises:
         ConfigError: a push time outside :func:`~walkopt.simulation.push.push_window`, a direction
@@ -75,22 +90,28 @@ def push_tolerance(
         raise ConfigError("tol", tol, "a finite number > 0 [m/s]")
     mpc, unperturbed = controller(params)
     lo, hi, runs, reason = 0.0, dv_max, 0, None
-    ok, why = recovers(params, Push.from_direction(t, direction_deg, hi), mpc, unperturbed)
-    runs += 1
-    if ok:
-        return Tolerance(hi, mass_ratio_of_dv(hi, params.robot.gravity), None, runs)
-    reason = why
-    while hi - lo > tol:
-        mid = (lo + hi) / 2
-        ok, why = recovers(params, Push.from_direction(t, direction_deg, mid), mpc, unperturbed)
+    total = 1 + max(0, math.ceil(math.log2(dv_max / tol)))
+    label = f"{params.footsteps.mode} {direction_deg:g} deg"
+    with progress_bar(total, label, show=bar) as shown:
+        ok, why = recovers(params, Push.from_direction(t, direction_deg, hi), mpc, unperturbed)
         runs += 1
+        shown.update()
         if ok:
-            lo = mid
-        else:
-            hi, reason = mid, why
-        if progress:
-            progress(
-                f"  {params.footsteps.mode:8s} dir {direction_deg:5.1f} deg: "
-                f"[{lo:.3f}, {hi:.3f}] m/s after {runs} runs"
-            )
+            return Tolerance(hi, mass_ratio_of_dv(hi, params.robot.gravity), None, runs)
+        reason = why
+        while hi - lo > tol:
+            mid = (lo + hi) / 2
+            ok, why = recovers(params, Push.from_direction(t, direction_deg, mid), mpc, unperturbed)
+            runs += 1
+            if ok:
+                lo = mid
+            else:
+                hi, reason = mid, why
+            shown.set_postfix_str(f"[{lo:.3f}, {hi:.3f}] m/s", refresh=False)
+            shown.update()
+            if progress and shown.disable:
+                progress(
+                    f"  {params.footsteps.mode:8s} dir {direction_deg:5.1f} deg: "
+                    f"[{lo:.3f}, {hi:.3f}] m/s after {runs} runs"
+                )
     return Tolerance(lo, mass_ratio_of_dv(lo, params.robot.gravity), reason, runs)
