@@ -3,8 +3,15 @@
 Points run in this process (``workers=1``), on the local cores (``concurrent.futures``
 processes, the default), or on a Dask cluster (``scheduler="tcp://host:8786"``; the ``cluster``
 extra installs ``dask[distributed]``). The results are the same bit for bit whichever runs them
-(tested). Every finished point is appended to a JSON-lines file; a run started again with the same
-file skips the points already there, so an interrupted sweep resumes where it stopped.
+(tested).
+
+Resumable results (docs/guarantees.md): a results file is JSON lines, a header (the base
+parameters and the code version) then one row per finished point, filed under its
+:func:`~walkopt.analysis.points.point_key`. A run started again with the same file skips the
+points already there. A file written for other base parameters or by other code is refused
+(:class:`StaleResultsError`, one line saying what differs), never resumed from; a corrupt line is
+a :class:`ConfigError` naming the file and the line; a last line cut by an interruption is removed
+from the file and its point computed again.
 """
 
 from __future__ import annotations
@@ -17,24 +24,117 @@ import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
-from walkopt.analysis.points import Point, evaluate
+from walkopt.analysis.points import Point, code_version, evaluate, point_key
 from walkopt.analysis.push_tolerance import progress_bar
 from walkopt.config import Params
 from walkopt.exceptions import ConfigError
 
+RESULTS_FORMAT = 1
+
+
+class StaleResultsError(ConfigError):
+    """A results file written for other base parameters or by other code: refused, not resumed."""
+
+    def __init__(self, path: Path, what: str) -> None:
+        super().__init__(str(path), what, "a results file of these parameters and this code")
+        self.args = (
+            f"{path} was written for {what}: refusing to resume from it "
+            "(delete it or choose another --out)",
+        )
+
+
+def _header(base: dict, code: str) -> dict:
+    return {"walkopt_results": RESULTS_FORMAT, "code": code, "params": base}
+
+
+def _read_lines(path: Path) -> tuple[list[tuple[int, str]], int | None]:
+    """Complete lines of ``path`` as (line number, text), and the byte length to keep when the
+    last line was cut (no newline and not a JSON object), else None."""
+    data = path.read_bytes()
+    cut = None
+    if data and not data.endswith(b"\n"):
+        start = data.rfind(b"\n") + 1
+        try:
+            complete = isinstance(json.loads(data[start:]), dict)
+        except (json.JSONDecodeError, UnicodeDecodeError):
+            complete = False
+        if not complete:
+            cut, data = start, data[:start]
+    text = data.decode("utf-8", errors="replace")
+    return [(i + 1, line) for i, line in enumerate(text.splitlines()) if line.strip()], cut
+
+
+def _parse(path: Path, number: int, line: str) -> dict:
+    try:
+        row = json.loads(line)
+    except json.JSONDecodeError:
+        row = None
+    if not isinstance(row, dict):
+        raise ConfigError(
+            f"{path}, line {number}", line[:80], "one JSON object per line, as walkopt writes them"
+        )
+    return row
+
 
 def load_done(path: Path | None) -> dict[str, dict]:
-    """Results already in the JSON-lines file ``path`` (an interrupted last line is ignored)."""
+    """Rows already in the results file ``path``, by key (a last line cut by an interruption is
+    left out). Raises :class:`ConfigError` naming the file and line of a corrupt line."""
     done: dict[str, dict] = {}
     if path is None or not path.exists():
         return done
-    for line in path.read_text().splitlines():
-        try:
-            row = json.loads(line)
-        except json.JSONDecodeError:
-            continue  # a line cut by an interruption
+    lines, _ = _read_lines(path)
+    for number, line in lines:
+        row = _parse(path, number, line)
+        if "walkopt_results" in row:
+            continue
+        if not isinstance(row.get("key"), str) or "max_dv_mps" not in row:
+            raise ConfigError(
+                f"{path}, line {number}", line[:80], "a results row with key and max_dv_mps"
+            )
         done[row["key"]] = row
     return done
+
+
+def _differences(old: dict, new: dict) -> list[str]:
+    out = []
+    for section in sorted(set(old) | set(new)):
+        a, b = old.get(section, {}), new.get(section, {})
+        if not isinstance(a, dict) or not isinstance(b, dict):
+            if a != b:
+                out.append(f"{section}: {a!r} there, {b!r} now")
+            continue
+        for key in sorted(set(a) | set(b)):
+            if a.get(key) != b.get(key):
+                out.append(f"{section}.{key} = {a.get(key)!r} there, {b.get(key)!r} now")
+    return out
+
+
+def open_results(path: Path, base: dict, code: str) -> dict[str, dict]:
+    """Check the header of ``path`` against ``base`` and ``code`` (write it to a new file), remove
+    a cut last line, and return the rows already there."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    header = _header(base, code)
+    if path.exists():
+        lines, cut = _read_lines(path)
+        if cut is not None:
+            with open(path, "r+b") as f:
+                f.truncate(cut)
+        if lines:
+            first = _parse(path, *lines[0])
+            if "walkopt_results" not in first:
+                raise StaleResultsError(path, "an older walkopt (no header line)")
+            if first.get("walkopt_results") != RESULTS_FORMAT or first.get("code") != code:
+                raise StaleResultsError(
+                    path, f"other code (version {first.get('code')}, this is {code})"
+                )
+            diff = _differences(first.get("params", {}), base)
+            if diff:
+                more = f" and {len(diff) - 3} more" if len(diff) > 3 else ""
+                raise StaleResultsError(path, "other parameters: " + "; ".join(diff[:3]) + more)
+            return load_done(path)
+    with open(path, "w") as f:  # new, or nothing but blank space and a cut line
+        f.write(json.dumps(header) + "\n")
+    return {}
 
 
 def _progress_line(n_done: int, n_total: int, n_new: int, started: float) -> str:
@@ -62,59 +162,67 @@ def run_points(
         scheduler: address of a Dask scheduler; when given, the points run on that cluster.
         progress: receives the "resuming" line and, when stderr is not a terminal (no bar is
             shown), one line per finished point. Default: the resuming line on stderr.
+
+    Raises:
+        ConfigError: a corrupt line in ``results_file`` (naming its line).
+        StaleResultsError: ``results_file`` was written for other parameters or code.
     """
     points = list(points)
     base = params.to_dict()
-    done = load_done(results_file)
-    todo = [p for p in points if p.key not in done]
+    code = code_version()
+    keys = [point_key(p, base, code) for p in points]
+    done = open_results(results_file, base, code) if results_file is not None else {}
+    todo = list({k: p for p, k in zip(points, keys, strict=True) if k not in done}.items())
     say = progress or (lambda m: print(m, file=sys.stderr, flush=True))
     started = time.perf_counter()
     n_total = len(points)
-    if results_file is not None:
-        results_file.parent.mkdir(parents=True, exist_ok=True)
+    wanted = set(keys)
+    n_resumed = len(wanted & set(done))
+    if n_resumed:
+        say(f"resuming: {n_resumed} of {n_total} points already in {results_file}")
+    bar = progress_bar(len(wanted), "points", initial=n_resumed, unit="point")
     sink = open(results_file, "a") if results_file is not None else None  # noqa: SIM115
-    if (
-        sink is not None
-        and results_file.stat().st_size
-        and not results_file.read_bytes().endswith(b"\n")
-    ):
-        sink.write("\n")  # the last run was cut mid-line: start a fresh one
 
-    n_resumed = n_total - len(todo)
-    bar = progress_bar(n_total, "points", initial=n_resumed, unit="point")
-
-    def record(row: dict) -> None:
-        done[row["key"]] = row
+    def record(key: str, row: dict) -> None:
+        row = {**row, "key": key}
+        done[key] = row
         if sink is not None:
             sink.write(json.dumps(row) + "\n")
             sink.flush()
         bar.update()
         if progress is not None and bar.disable:
-            n_done = len([p for p in points if p.key in done])
-            progress(_progress_line(n_done, n_total, n_done - n_resumed, started))
+            n_done = len(wanted & set(done))
+            progress(_progress_line(n_done, len(wanted), n_done - n_resumed, started))
 
     try:
-        if len(done):
-            say(f"resuming: {n_total - len(todo)} of {n_total} points already in {results_file}")
         if scheduler is not None:
             _run_dask(todo, base, scheduler, record)
         elif (workers or os.cpu_count() or 1) <= 1:
-            for p in todo:
-                record(evaluate(p, base))
-        else:
-            with cf.ProcessPoolExecutor(max_workers=workers or os.cpu_count()) as pool:
-                futures = [pool.submit(evaluate, p, base) for p in todo]
-                for fut in cf.as_completed(futures):
-                    record(fut.result())
+            for key, p in todo:
+                record(key, evaluate(p, base))
+        elif todo:
+            _run_pool(todo, base, workers or os.cpu_count() or 1, record)
     finally:
         bar.close()
         if sink is not None:
             sink.close()
-    return [done[p.key] for p in points]
+    return [done[k] for k in keys]
+
+
+def _run_pool(
+    todo: list[tuple[str, Point]], base: dict, workers: int, record: Callable[[str, dict], None]
+) -> None:
+    with cf.ProcessPoolExecutor(max_workers=min(workers, len(todo))) as pool:
+        futures = {pool.submit(evaluate, p, base): key for key, p in todo}
+        for fut in cf.as_completed(futures):
+            record(futures[fut], fut.result())
 
 
 def _run_dask(
-    todo: list[Point], base: dict, scheduler: str, record: Callable[[dict], None]
+    todo: list[tuple[str, Point]],
+    base: dict,
+    scheduler: str,
+    record: Callable[[str, dict], None],
 ) -> None:
     try:
         from distributed import Client, as_completed
@@ -123,6 +231,7 @@ def _run_dask(
             "--scheduler", scheduler, "the cluster extra installed (pip install 'walkopt[cluster]')"
         ) from None
     with Client(scheduler) as client:
-        futures = client.map(evaluate, todo, base=base, pure=False)
+        futures = client.map(evaluate, [p for _, p in todo], base=base, pure=False)
+        keys = {f.key: k for f, (k, _) in zip(futures, todo, strict=True)}
         for fut in as_completed(futures):
-            record(fut.result())
+            record(keys[fut.key], fut.result())

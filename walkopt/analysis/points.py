@@ -1,12 +1,20 @@
 """The unit of push-recovery maps and parameter sweeps: a *point* is one push tolerance (one
 controller, direction, push time, parameters) or one viability bound. Points are independent and
-deterministic; :mod:`walkopt.analysis.parallel` runs many of them."""
+deterministic; :mod:`walkopt.analysis.parallel` runs many of them.
+
+A point's result is filed under :func:`point_key`: a hash of everything that determines it (the
+point, its complete resolved parameters and :func:`code_version`), so a results file never serves
+a result computed for other parameters or by other code (docs/guarantees.md, "Resumable results").
+"""
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import json
 import time
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 from walkopt.analysis.controller_kinds import controller_params
 from walkopt.analysis.push_tolerance import push_tolerance
@@ -15,11 +23,30 @@ from walkopt.config import Params, parse_override
 
 BOUNDS = {"bound-adaptive": True, "bound-fixed": False}  # name -> footsteps free
 
+# The sources whose code computes a point (walkopt/...): a change to any of them changes
+# code_version() and so every point key.
+CODE_SOURCES = (
+    "config.py",
+    "default.toml",
+    "model",
+    "geometry",
+    "gait",
+    "formulation",
+    "solvers",
+    "codegen",
+    "controllers",
+    "simulation",
+    "analysis/controller_kinds.py",
+    "analysis/points.py",
+    "analysis/push_tolerance.py",
+    "analysis/viability.py",
+)
+
 
 @dataclass(frozen=True)
 class Point:
-    """One computation. ``kind`` is a controller (fixed | adaptive | nonlinear) for a push
-    tolerance, or bound-adaptive | bound-fixed for a viability bound. ``overrides`` are the
+    """One computation. ``kind`` is a controller (fixed | adaptive | relaxed | nonlinear) for a
+    push tolerance, or bound-adaptive | bound-fixed for a viability bound. ``overrides`` are the
     ``section.key=value`` settings of this point (parameter sweeps)."""
 
     kind: str
@@ -28,15 +55,49 @@ class Point:
     overrides: tuple[str, ...] = ()
 
     @property
-    def key(self) -> str:
+    def label(self) -> str:
+        """The point in words, for people (its result key is :func:`point_key`)."""
         return json.dumps([self.kind, self.direction_deg, self.push_time, list(self.overrides)])
+
+
+@functools.cache
+def code_version() -> str:
+    """SHA-256 (16 hex digits) of the walkopt sources in :data:`CODE_SOURCES`."""
+    root = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for entry in CODE_SOURCES:
+        path = root / entry
+        files = sorted(path.rglob("*.py")) if path.is_dir() else [path]
+        for f in files:
+            digest.update(f.relative_to(root).as_posix().encode() + b"\0")
+            digest.update(f.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
+
+
+def resolved_params(point: Point, base: dict) -> Params:
+    """The complete parameters the point runs with: ``base`` (``Params.to_dict()``), then the
+    point's overrides, then its controller's settings."""
+    params = Params.from_dict(base)
+    if point.overrides:
+        params = params.with_overrides(dict(parse_override(o) for o in point.overrides))
+    return params if point.kind in BOUNDS else controller_params(params, point.kind)
+
+
+def point_key(point: Point, base: dict, code: str | None = None) -> str:
+    """The result key of ``point``: a hash of the point, its :func:`resolved_params` and the
+    code version (default :func:`code_version`)."""
+    payload = {
+        "point": [point.kind, point.direction_deg, point.push_time, list(point.overrides)],
+        "params": resolved_params(point, base).to_dict(),
+        "code": code_version() if code is None else code,
+    }
+    text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
 def evaluate(point: Point, base: dict) -> dict:
     """Compute one point with parameters ``base`` (``Params.to_dict()``) plus its overrides."""
-    params = Params.from_dict(base)
-    if point.overrides:
-        params = params.with_overrides(dict(parse_override(o) for o in point.overrides))
+    params = resolved_params(point, base)
     start = time.perf_counter()
     if point.kind in BOUNDS:
         b = viability_bound(
@@ -44,9 +105,7 @@ def evaluate(point: Point, base: dict) -> dict:
         )
         value, extra = b.max_dv_mps, {"status": b.status}
     else:
-        tol = push_tolerance(
-            controller_params(params, point.kind), point.direction_deg, point.push_time, bar=False
-        )
+        tol = push_tolerance(params, point.direction_deg, point.push_time, bar=False)
         value, extra = tol.max_dv_mps, {"fall_reason_above": tol.first_fall_reason}
-    return {**asdict(point), "overrides": list(point.overrides), "key": point.key,
-            "max_dv_mps": value, "seconds": time.perf_counter() - start, **extra}  # fmt: skip
+    return {**asdict(point), "overrides": list(point.overrides), "max_dv_mps": value,
+            "seconds": time.perf_counter() - start, **extra}  # fmt: skip
