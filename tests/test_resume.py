@@ -132,3 +132,11 @@ def test_cut_last_line_is_recomputed_and_removed(tmp_path, computed):
     assert [json.loads(line) for line in f.read_text().splitlines()]  # every line whole
     assert f.read_text().endswith("\n") and len(f.read_text().splitlines()) == 4
     assert rows == run_points(POINTS, Params(), f, workers=1, progress=quiet)
+
+
+def test_workers_below_one_are_refused(computed):
+    for workers in (0, -2, 1.5):
+        with pytest.raises(ConfigError) as e:
+            run_points(POINTS, Params(), workers=workers, progress=quiet)
+        assert e.value.name == "--workers" and ">= 1" in str(e.value)
+    assert computed == []

@@ -12,14 +12,21 @@ points already there. A file written for other base parameters or by other code 
 (:class:`StaleResultsError`, one line saying what differs), never resumed from; a corrupt line is
 a :class:`ConfigError` naming the file and the line; a last line cut by an interruption is removed
 from the file and its point computed again.
+
+Local workers die with the run: SIGINT or SIGTERM of the parent shuts the pool down, and a worker
+whose parent died (even by SIGKILL) exits (``PR_SET_PDEATHSIG`` on Linux, and a watchdog thread).
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
+import ctypes
 import json
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -30,6 +37,8 @@ from walkopt.config import Params
 from walkopt.exceptions import ConfigError
 
 RESULTS_FORMAT = 1
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
+WATCHDOG_PERIOD_S = 0.5
 
 
 class StaleResultsError(ConfigError):
@@ -158,15 +167,19 @@ def run_points(
     in the order of ``points``.
 
     Args:
-        workers: local processes (default: the number of cores; 1 runs in this process).
+        workers: local processes, >= 1 (default: the number of cores; 1 runs in this process).
         scheduler: address of a Dask scheduler; when given, the points run on that cluster.
         progress: receives the "resuming" line and, when stderr is not a terminal (no bar is
             shown), one line per finished point. Default: the resuming line on stderr.
 
     Raises:
-        ConfigError: a corrupt line in ``results_file`` (naming its line).
+        ConfigError: ``workers`` < 1; a corrupt line in ``results_file`` (naming its line).
         StaleResultsError: ``results_file`` was written for other parameters or code.
     """
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise ConfigError("--workers", workers, "an integer >= 1 (1 runs in this process)")
     points = list(points)
     base = params.to_dict()
     code = code_version()
@@ -209,13 +222,76 @@ def run_points(
     return [done[k] for k in keys]
 
 
+def _worker_init(parent: int) -> None:
+    """In each worker: leave SIGINT to the parent, and exit when the parent dies."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):  # the watchdog below still works
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    ppid = os.getppid()
+    if not _alive(parent):
+        os._exit(1)
+    threading.Thread(target=_watchdog, args=(parent, ppid), daemon=True).start()
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (a zombie has died)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return True  # no /proc: kill(0) said it exists
+    return stat.rpartition(")")[2].split()[0] not in ("Z", "X")
+
+
+def _watchdog(parent: int, ppid: int) -> None:
+    while os.getppid() == ppid and _alive(parent):
+        time.sleep(WATCHDOG_PERIOD_S)
+    os._exit(1)
+
+
 def _run_pool(
     todo: list[tuple[str, Point]], base: dict, workers: int, record: Callable[[str, dict], None]
 ) -> None:
-    with cf.ProcessPoolExecutor(max_workers=min(workers, len(todo))) as pool:
+    """``todo`` on a local process pool that SIGINT, SIGTERM and the parent's death stop."""
+    pool = cf.ProcessPoolExecutor(
+        max_workers=min(workers, len(todo)), initializer=_worker_init, initargs=(os.getpid(),)
+    )
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.getsignal(signal.SIGTERM)
+
+        def stop(signum: int, frame: object) -> None:
+            raise SystemExit(128 + signum)
+
+        signal.signal(signal.SIGTERM, stop)
+    finished = False
+    try:
         futures = {pool.submit(evaluate, p, base): key for key, p in todo}
         for fut in cf.as_completed(futures):
             record(futures[fut], fut.result())
+        finished = True
+    finally:
+        if not finished:  # interrupted or failed: no worker goes on computing
+            _kill_workers(pool)
+        pool.shutdown(wait=True, cancel_futures=True)
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _kill_workers(pool: cf.ProcessPoolExecutor) -> None:
+    kill = getattr(pool, "kill_workers", None)  # Python >= 3.14
+    if kill is not None:
+        kill()
+        return
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        if process.is_alive():
+            process.kill()
 
 
 def _run_dask(
