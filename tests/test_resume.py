@@ -5,6 +5,8 @@ and its point computed again. The points are computed by a stand-in here (the fi
 subject); tests/test_robustness.py resumes real ones."""
 
 import json
+import subprocess
+import sys
 
 import pytest
 
@@ -140,3 +142,32 @@ def test_workers_below_one_are_refused(computed):
             run_points(POINTS, Params(), workers=workers, progress=quiet)
         assert e.value.name == "--workers" and ">= 1" in str(e.value)
     assert computed == []
+
+
+def test_a_point_outside_the_walk_is_refused_first(tmp_path, computed):
+    f = tmp_path / "points.jsonl"
+    for bad in (Point("adaptive", 90.0, 12.0), Point("bound-fixed", 90.0, -0.5)):
+        with pytest.raises(ConfigError) as e:
+            run_points([*POINTS, bad], Params(), f, workers=1, progress=quiet)
+        assert e.value.name == "push.time" and e.value.value == bad.push_time
+    with pytest.raises(ConfigError, match="direction_deg"):
+        run_points([Point("fixed", float("nan"), 1.95)], Params(), f, workers=1, progress=quiet)
+    assert computed == [] and not f.exists()
+
+
+def test_sweep_with_another_base_parameter_is_refused_in_one_line(tmp_path):
+    """End to end, the case of the issue: the same --out, another --set."""
+
+    def sweep(*extra):
+        args = ["-m", "walkopt", "sweep", "--grid", "weights.footstep=1e6", "--controllers",
+                "fixed", "--workers", "1", "--out", str(tmp_path), *extra]  # fmt: skip
+        return subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=600)
+
+    first = sweep()
+    assert first.returncode == 0, first.stderr
+    again = sweep()
+    assert again.returncode == 0 and "resuming: 1 of 1 points" in again.stderr
+    other = sweep("--set", "gait.step_length=0.12")
+    assert other.returncode == 2 and other.stderr.count("\n") == 1, other.stderr
+    assert "gait.step_length = 0.1 there, 0.12 now" in other.stderr
+    assert "Traceback" not in other.stderr

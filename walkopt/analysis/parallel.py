@@ -31,7 +31,7 @@ import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
-from walkopt.analysis.points import Point, code_version, evaluate, point_key
+from walkopt.analysis.points import Point, check_point, code_version, evaluate, point_key
 from walkopt.analysis.push_tolerance import progress_bar
 from walkopt.config import Params
 from walkopt.exceptions import ConfigError
@@ -173,7 +173,9 @@ def run_points(
             shown), one line per finished point. Default: the resuming line on stderr.
 
     Raises:
-        ConfigError: ``workers`` < 1; a corrupt line in ``results_file`` (naming its line).
+        ConfigError: ``workers`` < 1; a point outside the walk (push time) or of a direction
+            that is not finite; a corrupt line in ``results_file`` (naming its line); all
+            before any computation.
         StaleResultsError: ``results_file`` was written for other parameters or code.
     """
     if workers is not None and (
@@ -183,6 +185,8 @@ def run_points(
     points = list(points)
     base = params.to_dict()
     code = code_version()
+    for p in points:
+        check_point(p, base)
     keys = [point_key(p, base, code) for p in points]
     done = open_results(results_file, base, code) if results_file is not None else {}
     todo = list({k: p for p, k in zip(points, keys, strict=True) if k not in done}.items())

@@ -20,6 +20,7 @@ from walkopt.analysis.controller_kinds import controller_params
 from walkopt.analysis.push_tolerance import push_tolerance
 from walkopt.analysis.viability import viability_bound
 from walkopt.config import Params, parse_override
+from walkopt.simulation.push import Push, check_push_time
 
 BOUNDS = {"bound-adaptive": True, "bound-fixed": False}  # name -> footsteps free
 
@@ -81,6 +82,15 @@ def resolved_params(point: Point, base: dict) -> Params:
     if point.overrides:
         params = params.with_overrides(dict(parse_override(o) for o in point.overrides))
     return params if point.kind in BOUNDS else controller_params(params, point.kind)
+
+
+def check_point(point: Point, base: dict) -> None:
+    """Raise :class:`~walkopt.exceptions.ConfigError` for a point that cannot be computed: a push
+    time outside the walk (:func:`~walkopt.simulation.push.check_push_time`) or a direction that
+    is not finite. Cheap: no MPC is built."""
+    params = resolved_params(point, base)
+    check_push_time(params, point.push_time)
+    Push.from_direction(point.push_time, point.direction_deg, 0.0)
 
 
 def point_key(point: Point, base: dict, code: str | None = None) -> str:
