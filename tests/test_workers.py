@@ -45,7 +45,7 @@ def start(tmp_path: Path, name: str) -> tuple[subprocess.Popen, Path]:
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL, signal.SIGINT])
 def test_workers_die_with_the_parent(tmp_path, sig):
-    proc, _ = start(tmp_path, f"s{int(sig)}")
+    proc, tmp = start(tmp_path, f"s{int(sig)}")
     try:
         deadline = time.monotonic() + 120
         workers: set[int] = set()
@@ -61,6 +61,8 @@ def test_workers_die_with_the_parent(tmp_path, sig):
             time.sleep(0.1)
         left = [w for w in workers if running(w)]
         assert not left, f"workers {left} still running 5 s after {sig.name} of their parent"
+        if sig != signal.SIGKILL:  # the parent could clean up
+            assert list(tmp.iterdir()) == []
     finally:
         for w in children(proc.pid) if proc.poll() is None else ():
             os.kill(w, signal.SIGKILL)
