@@ -78,6 +78,10 @@ class Schedule:
     def parameters(self, k: int, state: CoMState, feet: FeetState) -> dict[str, np.ndarray]:
         """Values of every QP input at sample ``k`` (shapes of ``ParameterSymbols.shapes``)."""
         t, ref, N, m = self.timing, self.reference, self.N, self.m
+        if not (isinstance(k, (int, np.integer)) and 0 <= k <= t.end_sample):
+            raise ConfigError(
+                "sample k", k, f"an integer from 0 to {t.end_sample} (the walk's samples)"
+            )
         c = len(feet.positions) - 1
         if c != t.known(k):
             raise ConfigError(
