@@ -53,20 +53,21 @@ def run_points(
     scheduler: str | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> list[dict]:
-    """Evaluate every point (skipping those already in ``results_file``) and return all results
-    in the order of ``points``.
+    """Evaluate every distinct point (by :attr:`Point.key`, skipping those already in
+    ``results_file``) and return all results in the order of ``points``.
 
     Args:
         workers: local processes (default: the number of cores; 1 runs in this process).
         scheduler: address of a Dask scheduler; when given, the points run on that cluster.
     """
     points = list(points)
+    distinct = {p.key: p for p in points}  # a point listed twice (shared by studies) runs once
     base = params.to_dict()
     done = load_done(results_file)
-    todo = [p for p in points if p.key not in done]
+    todo = [p for key, p in distinct.items() if key not in done]
     say = progress or (lambda m: print(m, file=sys.stderr, flush=True))
     started = time.perf_counter()
-    n_total = len(points)
+    n_total = len(distinct)
     if results_file is not None:
         results_file.parent.mkdir(parents=True, exist_ok=True)
     sink = open(results_file, "a") if results_file is not None else None  # noqa: SIM115
@@ -84,7 +85,7 @@ def run_points(
         if sink is not None:
             sink.write(json.dumps(row) + "\n")
             sink.flush()
-        n_done = len([p for p in points if p.key in done])
+        n_done = len([key for key in distinct if key in done])
         say(_progress_line(n_done, n_total, n_done - n_resumed, started))
 
     try:
