@@ -17,6 +17,9 @@ from walkopt.simulation.closed_loop import SimulationResult, simulate
 from walkopt.simulation.metrics import judge_fall, sole_distances
 from walkopt.simulation.push import Push, mass_ratio_of_dv
 
+DV_MAX = 1.5  # m/s, upper end of the bisection bracket
+TOL = 0.005  # m/s, the bisection stops once the bracket is narrower
+
 
 @dataclass(frozen=True)
 class Tolerance:
@@ -53,8 +56,8 @@ def push_tolerance(
     params: Params,
     direction_deg: float,
     push_time: float | None = None,
-    dv_max: float = 1.5,
-    tol: float = 0.005,
+    dv_max: float = DV_MAX,
+    tol: float = TOL,
     progress: Callable[[str], None] | None = None,
 ) -> Tolerance:
     """Bisect the largest recoverable ``dv`` in [0, dv_max] [m/s] for one controller."""
