@@ -1,0 +1,78 @@
+"""The push-tolerance studies of docs/reproduction.md (``walkopt studies``)."""
+
+from __future__ import annotations
+
+import json
+
+from walkopt.analysis.paper_studies import (
+    FIGURE_GAMMA,
+    FIGURE_TIME,
+    plot_gamma,
+    plot_push_time,
+    run_studies,
+    unperturbed_deviations,
+)
+from walkopt.analysis.parallel import run_points
+from walkopt.analysis.points import Point
+from walkopt.config import Params
+
+
+def without_timing(results: dict) -> dict:
+    """The studies' measurements without their wall times."""
+    studies = json.loads(json.dumps(results["studies"]))
+    for rows in studies.values():
+        for row in rows:
+            for cell in row.values():
+                if isinstance(cell, dict):
+                    cell.pop("seconds", None)
+    return studies
+
+
+def test_a_point_shared_by_studies_runs_once(tmp_path):
+    p = Point("adaptive", 90.0, 1.95)
+    f = tmp_path / "points.jsonl"
+    rows = run_points([p, p], Params().with_overrides({"gait.steps": 3}), f, workers=1,
+                      progress=lambda m: None)  # fmt: skip
+    assert rows[0] == rows[1] and len(f.read_text().splitlines()) == 1
+
+
+def test_tiny_study_serial_equals_two_workers_and_resumes(tmp_path):
+    base = Params().with_overrides({"gait.steps": 3})  # short walks
+    names = ("com_reference", "swing_speed")
+    results = {}
+    for workers in (1, 2):
+        out = tmp_path / f"workers{workers}"
+        assert [p.name for p in run_studies(base, out, names, workers)] == [
+            "results.json", "results.md"]  # fmt: skip
+        results[workers] = json.loads((out / "results.json").read_text())
+    assert without_timing(results[1]) == without_timing(results[2])
+    # adaptive 90 and 135 deg with the base, with com_reference = actual (90), swing_speed = all
+    assert results[1]["meta"]["distinct_bisections"] == 5
+    again = json.loads((run_studies(base, tmp_path / "workers2", names, 1)[0]).read_text())
+    assert again["meta"]["resumed_bisections"] == 5
+    assert without_timing(again) == without_timing(results[2])
+    md = (tmp_path / "workers1" / "results.md").read_text()
+    assert "| reference (default) |" in md and "| next (default) |" in md and "| all |" in md
+
+
+def test_unperturbed_deviation_at_the_default_gamma():
+    """docs/reproduction.md: 2.56 mm at most, 2.17 mm on average, inward, at γ = 10⁶."""
+    d = unperturbed_deviations(Params(), 1e6)
+    assert round(d["max_footstep_deviation_m"], 5) == 0.00256
+    assert round(d["mean_inward_deviation_m"], 5) == 0.00217
+
+
+def test_figures(tmp_path):
+    def cell(dv: float) -> dict:
+        return {"max_dv_mps": dv}
+
+    times = [{"push_time_s": t, "fixed": cell(0.09), "adaptive": cell(0.12)} for t in (1.95, 2.75)]
+    gammas = [
+        {"gamma": g, "adaptive 90": cell(0.12), "adaptive 135": cell(0.18), "fixed 90": cell(0.09),
+         "fixed 135": cell(0.12), "unperturbed": {"max_footstep_deviation_m": 1 / g,
+                                                  "mean_inward_deviation_m": 0.8 / g}}
+        for g in (1e4, 1e6)
+    ]  # fmt: skip
+    for path in (plot_push_time(times, Params(), tmp_path / FIGURE_TIME),
+                 plot_gamma(gammas, tmp_path / FIGURE_GAMMA)):  # fmt: skip
+        assert path.read_bytes().startswith(b"\x89PNG")
