@@ -3,6 +3,12 @@
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
 
 from walkopt.analysis.paper_studies import (
     FIGURE_GAMMA,
@@ -15,6 +21,42 @@ from walkopt.analysis.paper_studies import (
 from walkopt.analysis.parallel import run_points
 from walkopt.analysis.points import Point
 from walkopt.config import Params
+
+ROOT = Path(__file__).resolve().parents[1]
+# Subprocesses import this checkout's walkopt, whatever else is installed.
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
+
+
+def walkopt(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "walkopt", *args],
+                          capture_output=True, text=True, timeout=300, env=ENV)  # fmt: skip
+
+
+def test_quick_study_writes_the_defaults_table(tmp_path):
+    r = walkopt("studies", "--quick", "--workers", "1", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "results.json", "results.md", "studies_points.jsonl"]  # fmt: skip
+    assert r.stdout.splitlines() == [
+        f"wrote {tmp_path / n}" for n in ("results.json", "results.md")
+    ]
+    data = json.loads((tmp_path / "results.json").read_text())
+    assert data["meta"]["studies"] == ["defaults"] and data["meta"]["distinct_bisections"] == 4
+    rows = data["studies"]["defaults"]
+    assert [r["direction_deg"] for r in rows] == [90.0, 135.0]
+    for row in rows:
+        for mode in ("fixed", "adaptive"):
+            m = row[mode]
+            assert m["kind"] == mode and m["push_time"] == 1.95 and not m["hit_dv_max"]
+            assert (m["max_dv_mps"] * 512 / 1.5).is_integer()  # a multiple of the resolution
+    md = (tmp_path / "results.md").read_text().splitlines()
+    table = md[md.index("## 1. Defaults (push time 1.95 s)") + 2 :]
+    assert table[0].count("|") == 7 and table[1] == "|---|---|---|---|---|---|"
+    # The numbers docs/reproduction.md quotes.
+    assert table[2:4] == [
+        "| 90 | 0.0879 | 0.0289 | 0.1260 | 0.0419 | 1.433 |",
+        "| 135 | 0.1230 | 0.0409 | 0.1787 | 0.0605 | 1.452 |",
+    ]
 
 
 def without_timing(results: dict) -> dict:
@@ -76,3 +118,19 @@ def test_figures(tmp_path):
     for path in (plot_push_time(times, Params(), tmp_path / FIGURE_TIME),
                  plot_gamma(gammas, tmp_path / FIGURE_GAMMA)):  # fmt: skip
         assert path.read_bytes().startswith(b"\x89PNG")
+
+
+@pytest.mark.parametrize(
+    "args,fragment",
+    [
+        (["--workers", "0"], "--workers = 0 is invalid"),
+        (["--workers", "two"], "invalid int value"),
+        ([], "required: --out"),
+    ],
+)
+def test_studies_bad_input_one_line(tmp_path, args, fragment):
+    out = [] if not args else ["--out", str(tmp_path / "out")]
+    r = walkopt("studies", *out, *args)
+    assert r.returncode == 2
+    assert fragment in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert not (tmp_path / "out").exists()

@@ -1,5 +1,5 @@
-"""Command line: ``walkopt simulate | push-tolerance | compare | viability | map | sweep | codegen |
-export-qps | bench | demo | view``. Errors are one line, exit status 2."""
+"""Command line: ``walkopt simulate | push-tolerance | compare | viability | map | sweep | studies |
+codegen | export-qps | bench | demo | view``. Errors are one line, exit status 2."""
 
 from __future__ import annotations
 
@@ -221,6 +221,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_studies(args: argparse.Namespace) -> int:
+    from walkopt.analysis.paper_studies import QUICK, STUDIES, run_studies
+
+    names = QUICK if args.quick else tuple(STUDIES)
+    for p in run_studies(load_params(), Path(args.out), names, args.workers, progress):
+        print(f"wrote {p}")
+    return 0
+
+
 def cmd_export_qps(args: argparse.Namespace) -> int:
     from walkopt.analysis.qp_export import export_qps
 
@@ -317,6 +326,12 @@ def build_parser() -> argparse.ArgumentParser:
     common(p)
     parallel(p)
     p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("studies", help="the push-tolerance studies of docs/reproduction.md")
+    p.add_argument("--out", required=True, help="folder (also holds the resumable results)")
+    p.add_argument("--quick", action="store_true", help="study 1 (defaults) only")
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    p.set_defaults(func=cmd_studies)
 
     p = sub.add_parser("codegen", help="generate the standalone C MPC (make / CMake, C99 + libm)")
     p.add_argument("--out", required=True, help="folder to write")
