@@ -1,4 +1,4 @@
-"""The push-tolerance studies of docs/reproduction.md (``walkopt studies``)."""
+"""The push-tolerance studies of docs/reproduction.md (``walkopt studies``), and the examples."""
 
 from __future__ import annotations
 
@@ -23,6 +23,7 @@ from walkopt.analysis.points import Point
 from walkopt.config import Params
 
 ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "examples"
 # Subprocesses import this checkout's walkopt, whatever else is installed.
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
 
@@ -134,3 +135,27 @@ def test_studies_bad_input_one_line(tmp_path, args, fragment):
     assert r.returncode == 2
     assert fragment in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert not (tmp_path / "out").exists()
+
+
+# Small settings for each example (file name -> arguments), so that all of them run in seconds.
+EXAMPLE_ARGS = {
+    "playback.py": ["", "playback.html"],
+    "push_time_study.py": ["--times", "1.95,2.25", "--workers", "1", "--out", "study"],
+    "push_tolerance.py": ["--out", "."],
+    "user_constraint.py": ["--out", "."],
+}
+
+
+def test_examples_are_short_and_listed():
+    files = sorted(p.name for p in EXAMPLES.glob("*.py"))
+    assert files == sorted(EXAMPLE_ARGS)
+    long = {f: n for f in files if (n := len((EXAMPLES / f).read_text().splitlines())) > 80}
+    assert long == {}
+
+
+@pytest.mark.parametrize("name", sorted(EXAMPLE_ARGS))
+def test_example_runs(tmp_path, name):
+    r = subprocess.run([sys.executable, str(EXAMPLES / name), *EXAMPLE_ARGS[name]],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=120, env=ENV)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "wrote" in r.stdout
