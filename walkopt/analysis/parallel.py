@@ -163,8 +163,8 @@ def run_points(
     scheduler: str | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> list[dict]:
-    """Evaluate every point (skipping those already in ``results_file``) and return all results
-    in the order of ``points``.
+    """Evaluate every distinct point (by :func:`point_key`, skipping those already in
+    ``results_file``) and return all results in the order of ``points``.
 
     Args:
         workers: local processes, >= 1 (default: the number of cores; 1 runs in this process).
