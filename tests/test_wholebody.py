@@ -161,6 +161,9 @@ def test_mirrored_transform_decomposes_like_threejs() -> None:
 def test_view_cli_rejects_bad_input(capsys) -> None:
     with pytest.raises(ConfigError, match="--compare"):
         parse_compare("fixed,sideways")
+    with pytest.raises(ConfigError, match="--compare"):
+        parse_compare("linear,adaptive")  # one run under two names
+    assert parse_compare("linear, nonlinear") == ["linear", "nonlinear"]
     assert main(["view", "--scenario", "lateral-push", "--compare", "fixed,fixed"]) == 2
     assert main(["view", "--scenario", "moonwalk", "--html", "x.html"]) == 2
     assert main(["view", "--scenario", "walk", "--robot", "hal9000", "--html", "x.html"]) == 2
@@ -175,7 +178,7 @@ def test_view_parser_registers_on_any_subparsers() -> None:
     args = parser.parse_args(["view", "--scenario", "walk", "--html", "a.html", "--set", "a.b=1"])
     assert (args.scenario, args.compare, args.html, args.set) == (
         "walk",
-        "fixed,adaptive",
+        "fixed,linear",
         "a.html",
         ["a.b=1"],
     )
@@ -190,12 +193,61 @@ def test_view_params_robot_from_model_unless_set() -> None:
 
 
 def test_view_html_written(tmp_path, capsys) -> None:
+    import json
+    import re
+
     out = tmp_path / "walk.html"
-    argv = ["view", "--scenario", "walk", "--compare", "adaptive", "--html", str(out)]
-    assert main(argv + ["--set", "gait.steps=2"]) == 0
+    argv = ["view", "--scenario", "walk", "--compare", "linear,nonlinear", "--html", str(out)]
+    assert main(argv + ["--set", "gait.steps=2", "--camera", "side", "--follow"]) == 0
     page = out.read_text()
-    assert out.stat().st_size > 5e6 and "<script src=" not in page  # self-contained
+    assert out.stat().st_size > 3e6 and "<script src=" not in page  # self-contained
     assert "wrote" in capsys.readouterr().out
+    # each distinct mesh file once: two robots, one table of meshes
+    table = json.loads(re.search(r"const WALKOPT_MESHES = (\[.*?\]);\n", page).group(1))
+    distinct = {m[1] for m in table}
+    assert len(table) == len(distinct) <= len(set(mesh_files())) < len(mesh_files())
+    assert "_meshfile" in page or "WALKOPT_COMMANDS" in page
+
+
+def mesh_files() -> list[str]:
+    return [o.meshPath for o in talos().visual_model.geometryObjects]
+
+
+def test_view_rejects_bad_options() -> None:
+    base = ["view", "--scenario", "walk", "--html", "x.html"]
+    assert main([*base, "--camera", "fisheye"]) == 2
+    assert main([*base, "--video", "x.avi"]) == 2
+    assert main([*base, "--video", "x.gif", "--video-size", "10x10"]) == 2
+
+
+def test_view_help_lists_every_scenario(capsys) -> None:
+    from walkopt.simulation.scenarios import SCENARIOS
+
+    with pytest.raises(SystemExit):
+        main(["view", "--help"])
+    text = "".join(capsys.readouterr().out.split())  # argparse wraps lines at hyphens
+    assert all(name in text for name in SCENARIOS)
+
+
+def test_constant_tracks_dropped_and_labels_kept() -> None:
+    from walkopt.viz.meshcat_scene import SceneOptions, prepare_playbacks, scene_commands
+
+    results = {"linear": talos_run("walk", "adaptive")}
+    pbs = prepare_playbacks(results, talos(), SceneOptions())
+    cmds = scene_commands(pbs, talos(), SceneOptions(), progress=lambda _: None)
+    anim = cmds[-1]
+    assert anim["type"] == "set_animation" and anim["options"]["play"] is False
+    names = [t["name"] for a in anim["animations"] for t in a["clip"]["tracks"]]
+    # Talos' meshes never change scale while walking: no scale track but the support markers'
+    scaled = [
+        a["path"]
+        for a in anim["animations"]
+        if any(t["name"] == ".scale" for t in a["clip"]["tracks"])
+    ]
+    assert scaled and all("/support/" in p for p in scaled), scaled
+    assert names.count(".position") > 50
+    meta = next(c for c in cmds if c.get("path") == "/walkopt_meta")
+    assert '"name": "linear"' in meta["value"]
 
 
 def test_view_serves_until_stopped_and_stops_its_server(tmp_path) -> None:

@@ -1,7 +1,13 @@
 """``walkopt view``: the whole-body playback of a scenario in meshcat, served or as one HTML file.
 
-    walkopt view --scenario lateral-push [--compare fixed,adaptive] [--robot talos]
-                 [--html FILE] [--config FILE] [--set SECTION.KEY=VALUE ...]
+    walkopt view --scenario lateral-push [--compare fixed,linear] [--robot talos]
+                 [--html FILE] [--video FILE.mp4|FILE.gif] [--overlay] [--camera auto|behind|above|side]
+                 [--follow] [--tolerance] [--config FILE] [--set SECTION.KEY=VALUE ...]
+
+``--compare linear,nonlinear`` is the contrast of issue 12: with ``--scenario diagonal-push --set
+push.time=2.1 --set push.dv=0.137`` (between the two push tolerances, measured 0.126 and
+0.148 m/s) the linear MPC falls and the nonlinear one recovers with a turned foot (Makefile's
+``playback`` target, docs/visualization.md).
 
 The robot model sets the MPC's ``robot.com_height``, ``robot.mass`` and sole (its half-sitting
 posture and foot geometry, :func:`walkopt.wholebody.robot.lipm_robot_params`) unless ``--set
@@ -21,19 +27,32 @@ from pathlib import Path
 from walkopt.cli.output import progress
 from walkopt.config import Params, load_params
 from walkopt.exceptions import ConfigError, WalkoptError
-from walkopt.simulation.scenarios import get_scenario
+from walkopt.simulation.scenarios import SCENARIOS, get_scenario
 
-MODES = ("fixed", "adaptive", "nonlinear")
+# run name -> footsteps.mode: ``linear`` is the linear MPC (adaptive footsteps, orientations fixed
+# by the planner), ``nonlinear`` frees the orientations too; ``adaptive`` names the same run as
+# ``linear``, ``fixed`` keeps the planned footsteps.
+MODES = {"fixed": "fixed", "linear": "adaptive", "adaptive": "adaptive", "nonlinear": "nonlinear"}
+DESCRIPTIONS = {
+    "fixed": "linear MPC, fixed footsteps",
+    "linear": "linear MPC: footsteps free, yaw planned",
+    "adaptive": "linear MPC: footsteps free, yaw planned",
+    "nonlinear": "nonlinear MPC: footsteps and yaw free",
+}
 
 
 def parse_compare(value: str) -> list[str]:
-    """``"fixed,adaptive"`` -> ``["fixed", "adaptive"]``; raises ConfigError on anything else."""
-    modes = [m.strip() for m in value.split(",")]
-    if not modes or any(m not in MODES for m in modes) or len(set(modes)) != len(modes):
+    """``"linear,nonlinear"`` -> ``["linear", "nonlinear"]`` (run names, mapped to modes by
+    :data:`MODES`); raises ConfigError on anything else (an unknown name, a run twice)."""
+    names = [m.strip() for m in value.split(",")]
+    modes = [MODES.get(n) for n in names]
+    if not names or None in modes or len(set(modes)) != len(modes):
         raise ConfigError(
-            "--compare", value, "a comma-separated list of distinct fixed | adaptive | nonlinear"
+            "--compare",
+            value,
+            "a comma-separated list of distinct runs: fixed | linear (= adaptive) | nonlinear",
         )
-    return modes
+    return names
 
 
 def view_params(
@@ -63,9 +82,47 @@ def view_params(
     return dataclasses.replace(user, robot=robot)
 
 
+def parse_size(value: str) -> tuple[int, int]:
+    """``"800x450"`` -> (800, 450); raises ConfigError on anything else."""
+    try:
+        w, h = (int(v) for v in value.lower().split("x"))
+    except ValueError:
+        w = h = 0
+    if not (64 <= w <= 3840 and 64 <= h <= 2160):
+        raise ConfigError("--video-size", value, "WIDTHxHEIGHT in pixels, e.g. 800x450")
+    return w, h
+
+
+def run_note(result, scenario: str | None = None) -> str:
+    """The numbers shown beside a run: the yaw it used beyond the plan, its CoP margin and, with
+    ``scenario``, its push tolerance at this push's time and direction (a bisection)."""
+    import numpy as np
+
+    n = min(len(result.theta), len(result.reference_theta))
+    yaw = float(np.abs(result.theta[:n] - result.reference_theta[:n]).max()) if n else 0.0
+    s = result.summary
+    inside = -s["cop_sole_violation_max_m"] * 1e3
+    note = f"yaw off plan {yaw:.3f} rad, CoP >= {inside:.1f} mm inside"
+    if result.push is not None and scenario is not None:
+        import math
+
+        from walkopt.analysis.push_tolerance import push_tolerance
+
+        d = math.degrees(math.atan2(result.push.dv[1], result.push.dv[0]))
+        tol = push_tolerance(result.params, d, result.push.time, tol=0.002)
+        note += f", tolerance {tol.max_dv_mps:.3f} m/s"
+    if s.get("fell"):
+        t = s.get("fall_time_s")
+        note += f": FELL at {t:.2f} s" if t is not None else ": FELL"
+    else:
+        note += ": walked to the end"
+    return note
+
+
 def cmd_view(args: argparse.Namespace) -> int:
     from walkopt.analysis.scenario_run import run_scenario
     from walkopt.viz.meshcat_scene import (
+        CAMERAS,
         SceneOptions,
         build_scene,
         prepare_playbacks,
@@ -80,7 +137,13 @@ def cmd_view(args: argparse.Namespace) -> int:
         raise ConfigError("--rate", args.rate, "a frame rate >= 50 Hz")
     if not 0 <= args.apex <= 0.3:
         raise ConfigError("--apex", args.apex, "a swing apex height in [0, 0.3] m")
-    options = SceneOptions(robot=args.robot, rate_hz=args.rate, apex_height=args.apex)
+    if args.camera not in CAMERAS:
+        raise ConfigError("--camera", args.camera, " | ".join(CAMERAS))
+    video = Path(args.video) if args.video else None
+    if video is not None and video.suffix.lower() not in (".mp4", ".gif"):
+        raise ConfigError("--video", args.video, "a file name ending in .mp4 or .gif")
+    if not 1 <= args.video_fps <= 60:
+        raise ConfigError("--video-fps", args.video_fps, "a frame rate in [1, 60] Hz")
     humanoid = load_humanoid(args.robot)
     params = view_params(args.config, args.set, humanoid, args.scenario)
     r = params.robot
@@ -88,45 +151,83 @@ def cmd_view(args: argparse.Namespace) -> int:
         f"[view] {args.robot}: CoM height {r.com_height:.4f} m, mass {r.mass:.1f} kg, "
         f"sole {r.foot_length:.3f} x {r.foot_width:.3f} m"
     )
-    results = {}
-    for mode in modes:
-        progress(f"[view] {args.scenario}: {mode} footsteps ...")
-        results[mode] = run_scenario(params, args.scenario, mode)
+    results, notes = {}, {}
+    for name in modes:
+        progress(f"[view] {args.scenario}: {name} ({DESCRIPTIONS[name]}) ...")
+        results[name] = run_scenario(params, args.scenario, MODES[name])
+        notes[name] = run_note(results[name], args.scenario if args.tolerance else None)
+        progress(f"[view] {name}: {notes[name]}")
+    title = f"{args.scenario}: {' vs '.join(modes)}, {args.robot} (h {r.com_height:.3f} m, {r.mass:.1f} kg)"
+    push = next((res.push for res in results.values() if res.push is not None), None)
+    if push is not None:
+        title += f", push {push.magnitude:.3f} m/s at {push.time:.2f} s"
+    options = SceneOptions(
+        robot=args.robot,
+        rate_hz=args.rate,
+        apex_height=args.apex,
+        overlay=args.overlay,
+        camera=args.camera,
+        follow=args.follow,
+        title=title,
+        notes=notes,
+    )
     playbacks = prepare_playbacks(results, humanoid, options)
     for pb in playbacks:
         report_ik(pb, progress)
-    if args.html:
-        path = save_html(playbacks, humanoid, Path(args.html), progress)
-        print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
+    if args.html or video is not None:
+        if args.html:
+            path = save_html(playbacks, humanoid, Path(args.html), progress, options)
+            print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
+        if video is not None:
+            from walkopt.viz.video import record_video
+
+            width, height = parse_size(args.video_size)
+            frames = record_video(
+                playbacks, humanoid, video, options, args.video_fps, width, height, progress
+            )
+            print(f"wrote {video} ({frames} frames, {video.stat().st_size / 1e6:.1f} MB)")
         return 0
 
     from walkopt.viz.meshcat_server import MeshcatServer
 
     # Ctrl-C and a plain kill both end the loop below, so the server is always stopped (a shell
     # starts background jobs with SIGINT ignored: restore it).
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.default_int_handler)
     with MeshcatServer() as server:
-        build_scene(server.visualizer(), playbacks, humanoid, progress)
-        print(f"serving {server.web_url} (Ctrl-C to stop)", flush=True)
+        build_scene(server.visualizer(), playbacks, humanoid, progress, options)
+        print(f"serving {server.page_url} (Ctrl-C to stop)", flush=True)
+        print(
+            f"[view] meshcat server pid {server.pid}, 127.0.0.1 only", file=sys.stderr, flush=True
+        )
         try:
             while server.running:
                 time.sleep(0.5)
         except KeyboardInterrupt:
             print("stopped", file=sys.stderr)
             return 0
-    raise WalkoptError(f"the meshcat server stopped by itself; see {server.log_path}")
+        log = server.log_text()
+    raise WalkoptError(f"the meshcat server stopped by itself:\n{log[-2000:]}")
 
 
 def add_view_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``view`` on ``subparsers`` (the result of ``parser.add_subparsers()``)."""
     p = subparsers.add_parser("view", help="whole-body playback in meshcat (served, or --html)")
-    p.add_argument("--scenario", required=True, help="walk | lateral-push | diagonal-push")
+    p.add_argument("--scenario", required=True, help=" | ".join(SCENARIOS))
     p.add_argument(
         "--compare",
-        default="fixed,adaptive",
-        help="footstep modes side by side (fixed, adaptive, nonlinear)",
+        default="fixed,linear",
+        help="runs side by side: fixed, linear (= adaptive: linear MPC), nonlinear",
     )
+    p.add_argument("--overlay", action="store_true", help="the runs on one spot, later ghosted")
+    p.add_argument("--camera", default="auto", help="auto | behind | above | side")
+    p.add_argument("--follow", action="store_true", help="the camera follows the robots")
+    p.add_argument(
+        "--tolerance", action="store_true", help="measure each run's push tolerance (bisection)"
+    )
+    p.add_argument("--video", help="render the playback in headless Chromium to FILE.mp4|.gif")
+    p.add_argument("--video-fps", type=float, default=10.0, help="video frame rate [Hz]")
+    p.add_argument("--video-size", default="800x450", help="video WIDTHxHEIGHT [px]")
     p.add_argument("--robot", default="talos", help="example-robot-data humanoid (talos | romeo)")
     p.add_argument("--html", help="write one self-contained HTML file here and exit")
     p.add_argument("--rate", type=float, default=50.0, help="IK and animation rate [Hz]")

@@ -112,6 +112,30 @@ class Browser:
             time.sleep(0.25)
         raise TimeoutError(f"after {timeout_s} s: {seen[0]}/{meshes} meshes, duration {seen[1]}")
 
+    def wait_until_ready(self, timeout_s: float = 120.0) -> float:
+        """Block until walkopt's page (:mod:`walkopt.viz.page`) has shown its scene, paused at
+        t = 0, and one frame has been drawn; returns the page's time of that moment [s] since
+        navigation started. Raises TimeoutError."""
+        start = time.monotonic()
+        while time.monotonic() - start < timeout_s:
+            try:
+                ready = self.js("return window.walkoptReady || 0;")
+            except Exception:  # the page is not there yet
+                ready = 0
+            if ready:
+                self.settle()
+                return float(ready) / 1e3
+            time.sleep(0.05)
+        raise TimeoutError(f"walkopt's page not ready after {timeout_s} s")
+
+    def duration(self) -> float:
+        """The timeline's duration [s]."""
+        return float(self.js("return viewer.animator.duration;"))
+
+    def time(self) -> float:
+        """The timeline's current time [s] (the largest action time)."""
+        return float(self.js("return Math.max(0, ...viewer.animator.actions.map(a => a.time));"))
+
     def prepare(self) -> None:
         """Hide meshcat's control panel so that it does not cover pixels."""
         self.js("viewer.gui.domElement.style.display = 'none';")
@@ -119,7 +143,7 @@ class Browser:
     def seek(self, t: float) -> None:
         """Pause the timeline at ``t`` [s] and wait for two rendered frames."""
         self.js("viewer.animator.pause(); viewer.animator.seek(arguments[0]);", t)
-        self._settle()
+        self.settle()
 
     def set_visible(self, path: str, visible: bool) -> None:
         """meshcat ``set_property visible`` on ``path`` (e.g. ``/meshcat/playback``)."""
@@ -129,9 +153,10 @@ class Browser:
             path,
             visible,
         )
-        self._settle()
+        self.settle()
 
-    def _settle(self) -> None:
+    def settle(self) -> None:
+        """Mark the scene dirty and wait for two rendered frames."""
         self.driver.execute_async_script(
             "const done = arguments[0]; viewer.set_dirty();"
             " requestAnimationFrame(() => requestAnimationFrame(() => done(true)));"

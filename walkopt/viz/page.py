@@ -32,14 +32,23 @@ PAGE_JS = r"""
     for (const s of meta.step_starts) { if (t + 1e-9 >= s) n += 1; }
     return n;
   }
+  function now() {
+    const a = viewer.animator;
+    return a.actions.length ? Math.max(...a.actions.map(x => x.time)) : 0;
+  }
+  function tintAll() {  // before rendering: the frame drawn is the one of the current time
+    if (!meta) { return; }
+    const t = now();
+    meta.runs.forEach(run => tint(run, run.motion_end !== null && t >= run.motion_end));
+  }
   function drawHud() {
     if (!meta) { return; }
-    const a = viewer.animator;
-    const t = a.actions.length ? Math.max(...a.actions.map(x => x.time)) : 0;
+    const t = now();
     let text = meta.title + "\n" + "t = " + t.toFixed(2) + " s   step " + stepAt(t);
     if (meta.push_time !== null && Math.abs(t - meta.push_time) <= meta.push_window) {
       text += "   PUSH";
     }
+    meta.runs.forEach(run => { if (run.note) { text += "\n" + run.name + ": " + run.note; } });
     hud.textContent = text;
     const cam = viewer.camera;
     const r = viewer.renderer.domElement.getBoundingClientRect();
@@ -54,7 +63,6 @@ PAGE_JS = r"""
         status += "  (IK lost at " + run.ik_fail_from.toFixed(2) + " s)";
       }
       el.textContent = status;
-      tint(run, run.motion_end !== null && t >= run.motion_end);
       const node = viewer.scene_tree.find(["meshcat"].concat(run.anchor_path));
       node.object.updateMatrixWorld(true);
       const V = cam.position.constructor;
@@ -130,7 +138,7 @@ PAGE_JS = r"""
     root().visible = true;
     viewer.set_dirty();
     const render = viewer.render.bind(viewer);
-    viewer.render = function () { follow(); render(); drawHud(); };
+    viewer.render = function () { follow(); tintAll(); render(); drawHud(); };
     drawHud();
     window.walkoptReady = performance.now();
   }
