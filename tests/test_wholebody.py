@@ -213,11 +213,12 @@ def mesh_files() -> list[str]:
     return [o.meshPath for o in talos().visual_model.geometryObjects]
 
 
-def test_view_rejects_bad_options() -> None:
-    base = ["view", "--scenario", "walk", "--html", "x.html"]
+def test_view_rejects_bad_options(tmp_path) -> None:
+    base = ["view", "--scenario", "walk", "--html", str(tmp_path / "x.html")]
     assert main([*base, "--camera", "fisheye"]) == 2
     assert main([*base, "--video", "x.avi"]) == 2
     assert main([*base, "--video", "x.gif", "--video-size", "10x10"]) == 2
+    assert not list(tmp_path.iterdir())  # refused before any work
 
 
 def test_view_help_lists_every_scenario(capsys) -> None:

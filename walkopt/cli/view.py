@@ -144,6 +144,7 @@ def cmd_view(args: argparse.Namespace) -> int:
         raise ConfigError("--video", args.video, "a file name ending in .mp4 or .gif")
     if not 1 <= args.video_fps <= 60:
         raise ConfigError("--video-fps", args.video_fps, "a frame rate in [1, 60] Hz")
+    width, height = parse_size(args.video_size)
     humanoid = load_humanoid(args.robot)
     params = view_params(args.config, args.set, humanoid, args.scenario)
     r = params.robot
@@ -181,7 +182,6 @@ def cmd_view(args: argparse.Namespace) -> int:
         if video is not None:
             from walkopt.viz.video import record_video
 
-            width, height = parse_size(args.video_size)
             frames = record_video(
                 playbacks, humanoid, video, options, args.video_fps, width, height, progress
             )
