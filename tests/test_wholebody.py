@@ -276,3 +276,17 @@ def test_view_serves_until_stopped_and_stops_its_server(tmp_path) -> None:
             proc.wait()
     with pytest.raises(urllib.error.URLError):  # the server went with it
         urllib.request.urlopen(url, timeout=5)
+
+
+def test_contrast_figure_and_outcomes(tmp_path) -> None:
+    from walkopt.viz.plots import outcome, plot_contrast
+
+    walk = talos_run("walk", "adaptive")
+    pushed = talos_run("lateral-push", "fixed")
+    assert outcome(walk) == "walked"  # not "recovered": nothing was pushed
+    assert outcome(pushed).startswith("fell at ")
+    assert outcome(talos_run("lateral-push", "adaptive")) == "recovered from the push"
+    path = plot_contrast(
+        {"fixed": pushed, "linear": talos_run("lateral-push", "adaptive")}, tmp_path / "c.png"
+    )
+    assert path.stat().st_size > 20_000

@@ -172,6 +172,11 @@ def cmd_view(args: argparse.Namespace) -> int:
         title=title,
         notes=notes,
     )
+    if args.figure:
+        from walkopt.viz.plots import plot_contrast
+
+        Path(args.figure).parent.mkdir(parents=True, exist_ok=True)
+        print(f"wrote {plot_contrast(results, Path(args.figure), title)}")
     playbacks = prepare_playbacks(results, humanoid, options)
     for pb in playbacks:
         report_ik(pb, progress)
@@ -226,6 +231,7 @@ def add_view_parser(subparsers) -> argparse.ArgumentParser:
         "--tolerance", action="store_true", help="measure each run's push tolerance (bisection)"
     )
     p.add_argument("--video", help="render the playback in headless Chromium to FILE.mp4|.gif")
+    p.add_argument("--figure", help="write the contrast figure (footprints, yaw, CoP margin) here")
     p.add_argument("--video-fps", type=float, default=10.0, help="video frame rate [Hz]")
     p.add_argument("--video-size", default="800x450", help="video WIDTHxHEIGHT [px]")
     p.add_argument("--robot", default="talos", help="example-robot-data humanoid (talos | romeo)")

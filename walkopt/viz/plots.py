@@ -1,4 +1,9 @@
-"""Figures of a run: the top view of the paper's Fig. 1-3 and x/y time series with CoP bounds."""
+"""Figures of a run: the top view of the paper's Fig. 1-3 and x/y time series with CoP bounds;
+the contrast of two runs (footprints overlaid, yaw per step, CoP margin over time).
+
+Legends sit outside the axes (below the figure), never over the data; titles say what happened
+(walked, recovered from the push, fell at t).
+"""
 
 from __future__ import annotations
 
@@ -14,7 +19,7 @@ from matplotlib.patches import Polygon as PolygonPatch  # noqa: E402
 
 from walkopt.geometry.sole import Sole  # noqa: E402
 from walkopt.simulation.closed_loop import SimulationResult  # noqa: E402
-from walkopt.simulation.metrics import fine_supports  # noqa: E402
+from walkopt.simulation.metrics import fine_supports, sole_distances  # noqa: E402
 
 
 def _shrunk_vertices(sole: Sole, margin: float, position: np.ndarray, theta: float) -> np.ndarray:
@@ -103,8 +108,7 @@ def plot_top_view(result: SimulationResult, path: Path, title: str = "") -> Path
     """Write the top view of one run to ``path`` (PNG)."""
     fig, ax = plt.subplots(figsize=(10, 4.5))
     draw_top_view(ax, result, title)
-    ax.legend(loc="upper left", fontsize=7, ncol=4)
-    fig.tight_layout()
+    _legend_below(fig, ax)
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
@@ -130,9 +134,8 @@ def plot_time_series(result: SimulationResult, path: Path, title: str = "") -> P
         ax.set_ylabel(f"{name} [m]")
         ax.grid(alpha=0.3)
     axes[0].set_title(title)
-    axes[0].legend(loc="upper left", fontsize=7, ncol=4)
     axes[1].set_xlabel("time [s]")
-    fig.tight_layout()
+    _legend_below(fig, axes[0])
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
@@ -149,16 +152,122 @@ def plot_comparison(
         fig, axes = plt.subplots(n, 1, figsize=(10, 3.6 * n), sharex=True)
     axes = np.atleast_1d(axes)
     for ax, (name, r) in zip(axes, results.items(), strict=True):
-        fell = r.summary.get("fell")
-        status = (
-            ""
-            if fell is None
-            else (f" — fell ({r.summary['fall_reason']})" if fell else " — recovered")
-        )
-        draw_top_view(ax, r, f"{name}{status}")
-    axes[0].legend(loc="upper left", fontsize=7, ncol=4)
+        draw_top_view(ax, r, f"{name} — {outcome(r)}")
+        ax.tick_params(labelbottom=True)  # every panel keeps its x tick labels
     fig.suptitle(title)
-    fig.tight_layout()
+    _legend_below(fig, axes[0])
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def outcome(result: SimulationResult) -> str:
+    """What happened: ``walked`` (no push), ``recovered from the push``, ``fell at 4.10 s``."""
+    s = result.summary
+    if s.get("fell"):
+        t = s.get("fall_time_s")
+        return f"fell at {t:.2f} s" if t is not None else "fell"
+    return "walked" if result.push is None else "recovered from the push"
+
+
+def _legend_below(fig: plt.Figure, ax: plt.Axes, ncol: int = 5) -> None:
+    """The legend of ``ax``'s labelled artists below the axes, outside the data."""
+    handles, labels = ax.get_legend_handles_labels()
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    if handles:
+        fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=8, frameon=False)
+
+
+CONTRAST_COLORS = ("tab:orange", "tab:green", "tab:blue", "tab:purple")
+
+
+def cop_margin(result: SimulationResult) -> np.ndarray:
+    """(F,) distance of the CoP inside the true support polygon [m] (negative: outside)."""
+    return -sole_distances(result)
+
+
+def plot_contrast(results: dict[str, SimulationResult], path: Path, title: str = "") -> Path:
+    """Two (or more) runs of one scenario: footprints overlaid (top view), the yaw of every
+    footstep against the planned one, and the CoP margin over time; outcomes in the titles."""
+    fig = plt.figure(figsize=(11, 7.5))
+    grid = fig.add_gridspec(2, 2, height_ratios=(1.15, 1))
+    top = fig.add_subplot(grid[0, :])
+    yaw_ax = fig.add_subplot(grid[1, 0])
+    margin_ax = fig.add_subplot(grid[1, 1])
+    first = next(iter(results.values()))
+    sole = Sole.from_robot(first.params.robot)
+    for j, (p, th) in enumerate(zip(first.reference_positions, first.reference_theta, strict=True)):
+        top.add_patch(
+            PolygonPatch(
+                sole.world_vertices(p, th),
+                fill=False,
+                ec="0.6",
+                ls=":",
+                lw=0.8,
+                label="planned footprint" if j == 0 else None,
+            )
+        )
+    for (name, r), color in zip(results.items(), CONTRAST_COLORS, strict=False):
+        label = f"{name}: {outcome(r)}"
+        for j, (p, th) in enumerate(zip(r.footsteps, r.theta, strict=True)):
+            top.add_patch(
+                PolygonPatch(
+                    sole.world_vertices(p, th),
+                    fill=True,
+                    fc=color,
+                    alpha=0.25,
+                    ec=color,
+                    lw=1.2,
+                    label=f"{name} footprints" if j == 0 else None,
+                )
+            )
+        top.plot(*r.fine_com[:, 0, :].T, color=color, lw=1.6, label=f"{name} CoM")
+        steps = np.arange(len(r.theta))
+        n = min(len(r.theta), len(r.reference_theta))
+        yaw_ax.plot(steps[:n], r.theta[:n] - r.reference_theta[:n], "o-", color=color, label=label)
+        margin_ax.plot(r.fine_times, cop_margin(r) * 1e3, color=color, lw=1.0)
+        if r.summary.get("fell") and r.summary.get("fall_time_s") is not None:
+            margin_ax.axvline(r.summary["fall_time_s"], color=color, ls=":", lw=1.2)
+    if first.push is not None:
+        for ax in (yaw_ax,):
+            ax.axhline(0, color="0.5", lw=0.6)
+        margin_ax.axvline(first.push.time, color="gold", lw=2, label="push")
+        k = min(int(np.searchsorted(first.fine_times, first.push.time)), len(first.fine_com) - 1)
+        base = first.fine_com[k, 0, :]
+        d = first.push.dv / max(first.push.magnitude, 1e-9) * 0.25
+        top.annotate(
+            "",
+            xy=base + d,
+            xytext=base,
+            arrowprops={"arrowstyle": "->", "color": "gold", "lw": 2.5},
+        )
+    margin_ax.axhline(first.params.robot.safety_margin * 1e3, color="0.4", ls="--", lw=0.8)
+    margin_ax.axhline(0, color="k", lw=0.8)
+    top.set_aspect("equal")
+    top.autoscale_view()
+    feet = np.vstack([r.footsteps for r in results.values()])
+    lo, hi = feet.min(axis=0) - 0.35, feet.max(axis=0) + 0.35  # a diverging CoM is cut off
+    top.set_xlim(lo[0], hi[0])
+    top.set_ylim(lo[1], hi[1])
+    top.set_xlabel("x [m]")
+    top.set_ylabel("y [m]")
+    top.grid(alpha=0.3)
+    top.set_title(title or " vs ".join(f"{n}: {outcome(r)}" for n, r in results.items()))
+    yaw_ax.set_xlabel("footstep")
+    yaw_ax.set_ylabel("yaw - planned yaw [rad]")
+    yaw_ax.set_title("orientation used beyond the plan")
+    yaw_ax.grid(alpha=0.3)
+    margin_ax.set_xlabel("time [s]")
+    margin_ax.set_ylabel("CoP inside the support [mm]")
+    margin_ax.set_title("CoP margin (dashed: safety margin; dotted: fall)")
+    margin_ax.grid(alpha=0.3)
+    handles, labels = top.get_legend_handles_labels()
+    h2, l2 = yaw_ax.get_legend_handles_labels()
+    h3, l3 = margin_ax.get_legend_handles_labels()
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    fig.legend(
+        handles + h2 + h3, labels + l2 + l3, loc="lower center", ncol=4, fontsize=8, frameon=False
+    )
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
