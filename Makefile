@@ -16,9 +16,13 @@ demo: $(BIN)/.installed
 	$(BIN)/walkopt demo --out $(OUT)
 	$(MAKE) playback
 
-# Whole-body playback of the lateral push, fixed vs adaptive footsteps, as one offline HTML file.
+# Whole-body playback of the contrast (issue 12, docs/visualization.md): a diagonal push between
+# the push tolerances of the linear (0.126 m/s) and the nonlinear MPC (0.148 m/s): the linear MPC
+# falls, the nonlinear one recovers by turning a foot. One offline HTML file, its GIF, the figure.
+CONTRAST := --scenario diagonal-push --compare linear,nonlinear --set push.time=2.1 --set push.dv=0.137
 playback: $(BIN)/.installed
-	$(BIN)/walkopt view --scenario lateral-push --html $(OUT)/lateral-push/playback.html
+	$(BIN)/walkopt view $(CONTRAST) --tolerance --html $(OUT)/contrast/playback.html \
+		--video $(OUT)/contrast/playback.gif --figure $(OUT)/contrast/contrast.png
 
 lint: $(BIN)/.installed
 	$(BIN)/ruff check walkopt tests examples

@@ -145,6 +145,12 @@ def cmd_view(args: argparse.Namespace) -> int:
     if not 1 <= args.video_fps <= 60:
         raise ConfigError("--video-fps", args.video_fps, "a frame rate in [1, 60] Hz")
     width, height = parse_size(args.video_size)
+    try:
+        stills = [float(t) for t in args.stills.split(",")] if args.stills else []
+    except ValueError:
+        stills = [-1.0]
+    if any(t < 0 for t in stills) or (stills and not args.html):
+        raise ConfigError("--stills", args.stills, "times >= 0 [s], comma-separated, with --html")
     humanoid = load_humanoid(args.robot)
     params = view_params(args.config, args.set, humanoid, args.scenario)
     r = params.robot
@@ -184,6 +190,12 @@ def cmd_view(args: argparse.Namespace) -> int:
         if args.html:
             path = save_html(playbacks, humanoid, Path(args.html), progress, options)
             print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
+            if stills:
+                from walkopt.viz.browser import screenshot_page
+
+                pngs = {t: path.with_name(f"{path.stem}_t{t:.2f}.png") for t in stills}
+                for png in screenshot_page(path.resolve().as_uri(), pngs):
+                    print(f"wrote {png}")
         if video is not None:
             from walkopt.viz.video import record_video
 
@@ -232,6 +244,11 @@ def add_view_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("--video", help="render the playback in headless Chromium to FILE.mp4|.gif")
     p.add_argument("--figure", help="write the contrast figure (footprints, yaw, CoP margin) here")
+    p.add_argument(
+        "--stills",
+        metavar="T1,T2,...",
+        help="with --html: screenshots at these times [s] (headless Chromium), FILE_t<T>.png",
+    )
     p.add_argument("--video-fps", type=float, default=10.0, help="video frame rate [Hz]")
     p.add_argument("--video-size", default="800x450", help="video WIDTHxHEIGHT [px]")
     p.add_argument("--robot", default="talos", help="example-robot-data humanoid (talos | romeo)")

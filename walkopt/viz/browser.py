@@ -188,14 +188,15 @@ class Browser:
 
 
 def screenshot_page(
-    url: str, png: Path, time_s: float, meshes: int, width: int = 1200, height: int = 700
-) -> Path:
-    """Screenshot of a meshcat page (file:// or the live server) paused at ``time_s`` [s], once
-    ``meshes`` visual meshes are in; the control panel hidden. Used for docs/figures."""
+    url: str, pngs: dict[float, Path], width: int = 1000, height: int = 560
+) -> list[Path]:
+    """Screenshots of walkopt's page (file:// or the live server's ``/walkopt/``) paused at each
+    time [s] of ``pngs`` (time -> PNG path), the control panel hidden. Used for docs/figures."""
     with Browser(width, height) as b:
         b.open(url)
-        b.wait_until_loaded(meshes)
+        b.wait_until_ready()
         b.prepare()
-        b.seek(time_s)
-        b.screenshot(Path(png))
-    return Path(png)
+        for t, png in pngs.items():
+            b.seek(float(t))
+            b.screenshot(Path(png))
+    return [Path(p) for p in pngs.values()]
