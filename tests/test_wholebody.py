@@ -290,3 +290,24 @@ def test_contrast_figure_and_outcomes(tmp_path) -> None:
         {"fixed": pushed, "linear": talos_run("lateral-push", "adaptive")}, tmp_path / "c.png"
     )
     assert path.stat().st_size > 20_000
+
+
+def test_camera_presets_and_what_a_fall_looks_like() -> None:
+    from walkopt.geometry.sole import Sole
+    from walkopt.viz.meshcat_scene import SceneOptions, camera_preset, prepare_playbacks, tip_over
+
+    runs = {
+        "fixed": talos_run("lateral-push", "fixed"),
+        "linear": talos_run("lateral-push", "adaptive"),
+    }
+    pbs = prepare_playbacks(runs, talos(), SceneOptions())
+    assert camera_preset(pbs)[0] == "behind"  # a lateral push is seen from behind
+    fixed, linear = pbs
+    assert fixed.tips_over and fixed.fell_at == pytest.approx(runs["fixed"].diverged)
+    assert not linear.tips_over and linear.fell_at is None
+    assert fixed.shown_frames < len(fixed.trajectory.q)  # the IK's lost frames are not played
+    pivot, d = tip_over(fixed, talos(), Sole.from_robot(fixed.result.params.robot))
+    assert d[1] > 0.5 and pivot[2] == 0  # pushed to the left, it tips over a left edge
+    turn = view_params(None, [], talos(), "sharp-turn")
+    pbs = prepare_playbacks({"linear": run_scenario(turn, "sharp-turn", "adaptive")}, talos())
+    assert camera_preset(pbs)[0] == "above"  # a turn is seen from above

@@ -17,8 +17,9 @@ once everything is loaded, with a head-up display (run names, time, step, falls,
 
 A fall is shown as a fall: the motion of a run is played up to its end (the simulation stops when
 the CoM leaves the support) or up to its first IK frame that did not converge, whichever comes
-first; from there the robot, frozen in that pose, tips over the edge of its support polygon
-towards the CoM, and the display says "FELL at t".
+first; from there the robot of a run that fell, frozen in that pose, tips over the edge of its
+support polygon towards the CoM, turns red, and the display says "FELL at t". A run whose IK is
+lost without a fall holds its last good pose, greyed, marked "IK lost at t: pose held".
 """
 
 from __future__ import annotations
@@ -93,8 +94,9 @@ class Playback:
 
     @property
     def tips_over(self) -> bool:
-        """The robot is shown tipping over after its motion ends."""
-        return self.fell_at is not None or self.shown_frames < len(self.trajectory.q)
+        """The run fell: the robot is shown tipping over after its last shown frame. (A run
+        whose IK is lost without a fall holds its last good pose, marked in the scene.)"""
+        return self.fell_at is not None
 
 
 @dataclass(frozen=True)
@@ -475,7 +477,7 @@ def camera_preset(
         camera = "above" if np.ptp(yaws) > 0.3 else "behind"
     if camera == "above":
         target = np.array([*centre, 0.2])
-        eye = target + np.array([-0.25 * extent, -0.35 * extent, 1.25 * extent + 1.0])
+        eye = target + np.array([-0.15 * extent, -0.45 * extent, 0.8 * extent + 0.8])
     elif camera == "side":
         target = np.array([*centre, 0.6])
         eye = target + np.array([0.0, -(1.1 * extent + 1.5), 0.6])
@@ -516,7 +518,7 @@ def scene_meta(playbacks: list[Playback], options: SceneOptions, colors: list[in
                 "anchor_path": [*ROOT.split("/"), pb.label, "markers", "com"],
                 "robot_path": [*ROOT.split("/"), pb.label, "robot"],
                 "fell_at": pb.fell_at,
-                "motion_end": float(pb.feet.times[pb.shown_frames - 1]) if pb.tips_over else None,
+                "tip_from": float(pb.feet.times[pb.shown_frames - 1]) if pb.tips_over else None,
                 "ik_fail_from": pb.ik_lost_at,
                 "ghost": pb.ghost,
                 "note": options.notes.get(pb.label, ""),
@@ -649,4 +651,6 @@ def report_ik(pb: Playback, progress: Callable[[str], None] = print) -> None:
         )
     elif pb.tips_over:
         line += f"; fell at {pb.fell_at:.2f} s (shown tipping over)"
+    if s["not_converged"] and not pb.tips_over:
+        line += "; the robot holds its last good pose from there (marked in the scene)"
     progress(line)

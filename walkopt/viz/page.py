@@ -39,7 +39,11 @@ PAGE_JS = r"""
   function tintAll() {  // before rendering: the frame drawn is the one of the current time
     if (!meta) { return; }
     const t = now();
-    meta.runs.forEach(run => tint(run, run.motion_end !== null && t >= run.motion_end));
+    meta.runs.forEach(run => {
+      if (run.tip_from !== null && t >= run.tip_from) { tint(run, "fell"); }
+      else if (run.fell_at === null && run.ik_fail_from !== null && t >= run.ik_fail_from) { tint(run, "held"); }
+      else { tint(run, null); }
+    });
   }
   function drawHud() {
     if (!meta) { return; }
@@ -55,12 +59,12 @@ PAGE_JS = r"""
     meta.runs.forEach((run, k) => {
       const el = labels[k];
       let status = run.name;
-      const fell = run.fell_at !== null ? run.fell_at : run.motion_end;
-      if (fell !== null && t >= Math.min(fell, run.motion_end === null ? fell : run.motion_end)) {
-        status += "  FELL at " + fell.toFixed(2) + " s";
+      if (run.fell_at !== null && t >= Math.min(run.fell_at, run.tip_from)) {
+        status += "  FELL at " + run.fell_at.toFixed(2) + " s";
       }
       if (run.ik_fail_from !== null && t >= run.ik_fail_from) {
-        status += "  (IK lost at " + run.ik_fail_from.toFixed(2) + " s)";
+        status += "  (IK lost at " + run.ik_fail_from.toFixed(2) + " s" +
+          (run.fell_at === null ? ": pose held)" : ")");
       }
       el.textContent = status;
       const node = viewer.scene_tree.find(["meshcat"].concat(run.anchor_path));
@@ -87,7 +91,7 @@ PAGE_JS = r"""
       o.material.transparent = true; o.material.opacity = 0.35; o.material.depthWrite = false;
     });
   }
-  function tint(run, on) {  // a fallen robot turns red
+  function tint(run, on) {  // a fallen robot turns red, one whose IK is lost grey
     if (run.tinted === on) { return; }
     run.tinted = on;
     meshes(run.robot_path, o => {
@@ -96,7 +100,9 @@ PAGE_JS = r"""
         o.material = o.material.clone(); o.userData.walkoptColor = o.material.color.clone();
       }
       o.material.color.copy(o.userData.walkoptColor);
-      if (on) { o.material.color.lerp(new o.material.color.constructor(0.85, 0.1, 0.1), 0.6); }
+      const C = o.material.color.constructor;
+      if (on === "fell") { o.material.color.lerp(new C(0.85, 0.1, 0.1), 0.6); }
+      if (on === "held") { o.material.color.lerp(new C(0.55, 0.55, 0.55), 0.7); }
     });
   }
   function follow() {
@@ -125,10 +131,10 @@ PAGE_JS = r"""
     }
     if (meta) {
       meta.runs.forEach(run => { if (run.ghost) { ghost(run); } });
-      meta.runs.forEach(run => {
+      meta.runs.forEach((run, k) => {
         const el = document.createElement("div");
         el.className = "walkopt-label";
-        el.style.cssText = "position:absolute;transform:translate(-50%,-130%);font:bold 14px sans-serif;" +
+        el.style.cssText = "position:absolute;transform:translate(-50%," + (-130 - 120 * k) + "%);font:bold 14px sans-serif;" +
           "padding:2px 6px;border-radius:3px;background:rgba(255,255,255,0.85);pointer-events:none;" +
           "white-space:nowrap;z-index:10;color:" + run.color;
         document.body.appendChild(el);
