@@ -261,6 +261,7 @@ def test_live_server_page_in_chromium(scene) -> None:
         b.open(server.page_url)
         ready_s = b.wait_until_ready()
         print(f"live page: first frame after {ready_s:.2f} s")
+        assert ready_s < 5.0, f"live page: first frame after {ready_s:.1f} s"
         assert b.time() == 0.0
         b.prepare()
         shot = b.screenshot(ARTIFACTS / "live" / "t0.png")

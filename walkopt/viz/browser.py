@@ -1,6 +1,8 @@
 """Drive a headless Chromium (Debian's ``chromium`` + ``chromium-driver``) on a meshcat page.
 
-Used by the browser tests and by ``docs/visualization.md``'s screenshot. WebGL renders in
+Used by the browser tests, ``walkopt view --video`` / ``--stills`` and docs/visualization.md's
+pictures. walkopt's page (:mod:`walkopt.viz.page`) keeps the scene hidden until it is loaded
+(software WebGL would re-render it after every mesh) and sets ``window.walkoptReady``. WebGL renders in
 software (SwiftShader); root needs ``--no-sandbox``; ``--disable-software-rasterizer`` would kill
 WebGL. The page's ``viewer`` global is meshcat's ``Viewer``.
 """
@@ -30,24 +32,6 @@ FLAGS = (
     "--use-angle=swiftshader",
     "--hide-scrollbars",
 )
-
-_HIDE_JS = """
-const walkoptHide = setInterval(() => {
-  if (window.viewer && window.viewer.scene_tree) {
-    window.viewer.scene_tree.find(["meshcat"]).object.visible = false;
-    clearInterval(walkoptHide);
-  }
-}, 1);
-"""
-
-# Number of meshes under every ``visuals`` node, and whether the timeline has been set.
-_LOADED_JS = """
-const root = viewer.scene_tree.find(["meshcat"]).object;
-let meshes = 0;
-root.traverse(o => { if (o.name === "visuals") o.traverse(m => { if (m.isMesh) meshes += 1; }); });
-const a = viewer.animator;
-return [meshes, (a && a.duration) ? a.duration : 0];
-"""
 
 # Pixel coordinates of points given in the frame of a scene node, through the page's camera.
 _PROJECT_JS = """
@@ -86,31 +70,12 @@ class Browser:
         options.add_argument(f"--window-size={width},{height}")
         self.driver = webdriver.Chrome(options=options, service=Service(CHROMEDRIVER))
         self.driver.set_script_timeout(30)
-        # Software WebGL re-renders the whole scene after every mesh that arrives (10 s of 30 s
-        # for one Talos); keep /meshcat hidden until wait_until_loaded has seen all of them.
-        self.driver.execute_cdp_cmd("Page.addScriptToEvaluateOnNewDocument", {"source": _HIDE_JS})
 
     def open(self, url: str) -> None:
         self.driver.get(url)
 
     def js(self, script: str, *args):
         return self.driver.execute_script(script, *args)
-
-    def wait_until_loaded(self, meshes: int, timeout_s: float = 180.0) -> float:
-        """Block until ``meshes`` visual meshes are in the scene and the timeline is set; returns
-        the seconds waited. Raises TimeoutError with what was seen."""
-        start = time.monotonic()
-        seen = [0, 0]
-        while time.monotonic() - start < timeout_s:
-            try:
-                seen = self.js(_LOADED_JS)
-            except Exception:  # the page (or viewer) is not there yet
-                seen = [0, 0]
-            if seen[0] >= meshes and seen[1] > 0:
-                self.js('viewer.scene_tree.find(["meshcat"]).object.visible = true;')
-                return time.monotonic() - start
-            time.sleep(0.25)
-        raise TimeoutError(f"after {timeout_s} s: {seen[0]}/{meshes} meshes, duration {seen[1]}")
 
     def wait_until_ready(self, timeout_s: float = 120.0) -> float:
         """Block until walkopt's page (:mod:`walkopt.viz.page`) has shown its scene, paused at
