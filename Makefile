@@ -20,9 +20,13 @@ demo: $(BIN)/.installed
 # the push tolerances of the linear (0.126 m/s) and the nonlinear MPC (0.148 m/s): the linear MPC
 # falls, the nonlinear one recovers by turning a foot. One offline HTML file, its GIF, the figure.
 CONTRAST := --scenario diagonal-push --compare linear,nonlinear --set push.time=2.1 --set push.dv=0.137
+# The GIF is rendered in Debian's headless Chromium (apt-get install chromium chromium-driver).
 playback: $(BIN)/.installed
 	$(BIN)/walkopt view $(CONTRAST) --tolerance --html $(OUT)/contrast/playback.html \
-		--video $(OUT)/contrast/playback.gif --figure $(OUT)/contrast/contrast.png
+		--figure $(OUT)/contrast/contrast.png
+	@if [ -x /usr/bin/chromium ] && [ -x /usr/bin/chromedriver ]; then \
+		$(BIN)/walkopt view $(CONTRAST) --video $(OUT)/contrast/playback.gif; \
+	else echo "no /usr/bin/chromium + chromedriver: $(OUT)/contrast/playback.gif skipped"; fi
 
 lint: $(BIN)/.installed
 	$(BIN)/ruff check walkopt tests examples

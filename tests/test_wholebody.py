@@ -311,3 +311,20 @@ def test_camera_presets_and_what_a_fall_looks_like() -> None:
     turn = view_params(None, [], talos(), "sharp-turn")
     pbs = prepare_playbacks({"linear": run_scenario(turn, "sharp-turn", "adaptive")}, talos())
     assert camera_preset(pbs)[0] == "above"  # a turn is seen from above
+
+
+def test_overlay_puts_the_runs_on_one_spot_ghosted() -> None:
+    import json
+
+    from walkopt.viz.meshcat_scene import SceneOptions, prepare_playbacks, scene_commands
+
+    options = SceneOptions(overlay=True)
+    runs = {"linear": talos_run("walk", "adaptive"), "fixed": talos_run("walk", "fixed")}
+    pbs = prepare_playbacks(runs, talos(), options)
+    assert [pb.ghost for pb in pbs] == [False, True]
+    np.testing.assert_array_equal(pbs[0].offset, pbs[1].offset)
+    cmds = scene_commands(pbs, talos(), options, progress=lambda _: None)
+    meta = json.loads(next(c for c in cmds if c.get("path") == "/walkopt_meta")["value"])
+    assert [r["ghost"] for r in meta["runs"]] == [False, True]
+    footprints = {c["path"].split("/")[3] for c in cmds if "/footprints/" in c.get("path", "")}
+    assert footprints == {"linear"}  # one set of footprints
