@@ -195,9 +195,10 @@ def test_push_arrow_only_around_the_push(scene, page) -> None:
     t_push = pb.result.push.time
     assert push_window(pb)[1] < t_push + 1.0
     arrow = f"/meshcat/{ROOT}/{pb.label}/push/arrow"
-    drawn = []
+    drawn, huds = [], []
     for t in (t_push, t_push + 1.0):
         b.seek(t)
+        huds.append(b.js("return document.getElementById('walkopt-hud').textContent;"))
         shot = b.screenshot(ARTIFACTS / "static" / f"push_{t:.2f}.png")
         b.set_visible(arrow, False)
         hidden = b.screenshot(ARTIFACTS / "static" / f"push_{t:.2f}_hidden.png")
@@ -208,8 +209,7 @@ def test_push_arrow_only_around_the_push(scene, page) -> None:
     print("arrow pixels (all, yellow) at the push and 1 s later:", drawn)
     assert drawn[0][0] > 300 and drawn[0][1] > 0.5 * drawn[0][0], "no push arrow at the push"
     assert drawn[1][0] < 10, "the push arrow is still drawn 1 s later"
-    hud = b.js("return document.getElementById('walkopt-hud').textContent;")
-    assert "PUSH" not in hud.splitlines()[1]
+    assert "PUSH" in huds[0].splitlines()[1] and "PUSH" not in huds[1].splitlines()[1], huds
 
 
 def test_fall_is_shown_as_a_fall(scene, page) -> None:

@@ -306,7 +306,7 @@ def test_camera_presets_and_what_a_fall_looks_like() -> None:
     assert fixed.tips_over and fixed.fell_at == pytest.approx(runs["fixed"].diverged)
     assert not linear.tips_over and linear.fell_at is None
     assert fixed.shown_frames < len(fixed.trajectory.q)  # the IK's lost frames are not played
-    pivot, d = tip_over(fixed, talos(), Sole.from_robot(fixed.result.params.robot))
+    pivot, d = tip_over(fixed, Sole.from_robot(fixed.result.params.robot))
     assert d[1] > 0.5 and pivot[2] == 0  # pushed to the left, it tips over a left edge
     turn = view_params(None, [], talos(), "sharp-turn")
     pbs = prepare_playbacks({"linear": run_scenario(turn, "sharp-turn", "adaptive")}, talos())

@@ -282,7 +282,7 @@ def _robot_tracks(tracks: Tracks, humanoid: Humanoid, pb: Playback, robot_path: 
             tracks.add(f"{robot_path}/visuals/{obj.name}", i, T)
 
 
-def tip_over(pb: Playback, humanoid: Humanoid, sole: Sole) -> tuple[np.ndarray, np.ndarray]:
+def tip_over(pb: Playback, sole: Sole) -> tuple[np.ndarray, np.ndarray]:
     """(pivot (3,), direction (2,)) of the fall of ``pb``: the robot tips about the support edge
     farthest along the direction from the CoP to the CoM at its last shown frame."""
     i = pb.shown_frames - 1
@@ -302,7 +302,7 @@ def tip_over(pb: Playback, humanoid: Humanoid, sole: Sole) -> tuple[np.ndarray, 
     return np.array([*pivot, 0.0]), d
 
 
-def _fall_tracks(tracks: Tracks, pb: Playback, humanoid: Humanoid, sole: Sole, path: str) -> int:
+def _fall_tracks(tracks: Tracks, pb: Playback, sole: Sole, path: str) -> int:
     """The robot group's transform: identity, then tipping over after the last shown frame.
     Returns the last frame of the fall."""
     import pinocchio as pin
@@ -311,7 +311,7 @@ def _fall_tracks(tracks: Tracks, pb: Playback, humanoid: Humanoid, sole: Sole, p
     tracks.add(path, 0, np.eye(4))
     if not pb.tips_over:
         return end
-    pivot, d = tip_over(pb, humanoid, sole)
+    pivot, d = tip_over(pb, sole)
     axis = np.cross([0.0, 0.0, 1.0], [*d, 0.0])
     n = int(round(TIP_DURATION_S * pb.rate_hz))
     tracks.add(path, end, np.eye(4))
@@ -381,7 +381,7 @@ def _add_support_markers(vis, sole: Sole, margin: float, base: str) -> None:
         _band(vis, f"{base}/support/{foot}/margin", np.array(inner), 0.0, 0.004, MARGIN_COLOR)
 
 
-def _support_tracks(tracks: Tracks, pb: Playback, base: str, last_frame: int) -> None:
+def _support_tracks(tracks: Tracks, pb: Playback, base: str) -> None:
     f = pb.feet
     n = pb.shown_frames
     for i in range(n):
@@ -528,7 +528,7 @@ def scene_meta(playbacks: list[Playback], options: SceneOptions, colors: list[in
         "title": options.title,
         "step_starts": steps,
         "push_time": push_time,
-        "push_window": PUSH_AFTER_S,
+        "push_window": [-PUSH_BEFORE_S, PUSH_AFTER_S],
         "runs": runs,
         "camera": {"preset": name, "eye": eye.tolist(), "target": target.tolist()},
         "follow": options.follow,
@@ -560,7 +560,7 @@ def scene_commands(
     ends = []
     for pb in playbacks:
         sole = Sole.from_robot(pb.result.params.robot)
-        ends.append(_fall_tracks(tracks, pb, humanoid, sole, f"{ROOT}/{pb.label}/robot"))
+        ends.append(_fall_tracks(tracks, pb, sole, f"{ROOT}/{pb.label}/robot"))
     last = max(last, *ends)
     for pb, color in zip(playbacks, colors, strict=True):
         base = f"{ROOT}/{pb.label}"
@@ -574,7 +574,7 @@ def scene_commands(
             _add_footprints(vis, pb, sole, base, color)
         _add_traces(vis, pb, base)
         _add_support_markers(vis, sole, pb.result.params.robot.safety_margin, base)
-        _support_tracks(tracks, pb, base, last)
+        _support_tracks(tracks, pb, base)
         _marker_tracks(tracks, pb, base)
         if not pb.ghost:
             _add_push_arrow(vis, tracks, pb, base, last)

@@ -49,7 +49,8 @@ PAGE_JS = r"""
     if (!meta) { return; }
     const t = now();
     let text = meta.title + "\n" + "t = " + t.toFixed(2) + " s   step " + stepAt(t);
-    if (meta.push_time !== null && Math.abs(t - meta.push_time) <= meta.push_window) {
+    if (meta.push_time !== null && t >= meta.push_time + meta.push_window[0] &&
+        t <= meta.push_time + meta.push_window[1]) {
       text += "   PUSH";
     }
     meta.runs.forEach(run => { if (run.note) { text += "\n" + run.name + ": " + run.note; } });
