@@ -202,6 +202,12 @@ def test_view_html_written(tmp_path, capsys) -> None:
     page = out.read_text()
     assert out.stat().st_size > 3e6 and "<script src=" not in page  # self-contained
     assert "wrote" in capsys.readouterr().out
+    # the summaries of the very runs played, with their parameters
+    summary = json.loads((tmp_path / "walk.summary.json").read_text())
+    assert set(summary["runs"]) == {"linear", "nonlinear"}
+    assert summary["runs"]["linear"]["parameters"]["robot"]["com_height"] == pytest.approx(
+        talos_params().robot.com_height
+    )
     # each distinct mesh file once: two robots, one table of meshes
     table = json.loads(re.search(r"const WALKOPT_MESHES = (\[.*?\]);\n", page).group(1))
     distinct = {m[1] for m in table}

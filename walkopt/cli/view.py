@@ -27,6 +27,7 @@ from pathlib import Path
 from walkopt.cli.output import progress
 from walkopt.config import Params, load_params
 from walkopt.exceptions import ConfigError, WalkoptError
+from walkopt.simulation.run_files import write_json
 from walkopt.simulation.scenarios import SCENARIOS, get_scenario
 
 # run name -> footsteps.mode: ``linear`` is the linear MPC (adaptive footsteps, orientations fixed
@@ -190,6 +191,10 @@ def cmd_view(args: argparse.Namespace) -> int:
         if args.html:
             path = save_html(playbacks, humanoid, Path(args.html), progress, options)
             print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
+            # the summaries of exactly the runs played (parameters included): one parameter set
+            summary = path.with_name(f"{path.stem}.summary.json")
+            runs = {n: {**res.summary, "note": notes[n]} for n, res in results.items()}
+            print(f"wrote {write_json({'title': title, 'runs': runs}, summary)}")
             if stills:
                 from walkopt.viz.browser import screenshot_page
 
