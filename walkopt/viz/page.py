@@ -4,7 +4,7 @@
 The page keeps ``/meshcat`` hidden until the timeline has arrived (the animation is always the
 last command: the scene's meshes are in by then), then starts the timeline *paused at t = 0*
 (``play`` + ``pause`` + ``seek(0)``: with the actions never played, ``seek`` would do nothing), shows
-the scene and sets ``window.walkoptReady`` to the page time [ms] of that moment.
+the scene and sets ``window.walkoptReady`` to the page time [ms] of its first rendered frame.
 
 A head-up display (a DOM overlay, so it is in screenshots and videos) shows the time, the step
 number and, per run, its name, whether and when it fell and its IK failures. Its data is the JSON
@@ -132,10 +132,12 @@ PAGE_JS = r"""
     }
     if (meta) {
       meta.runs.forEach(run => { if (run.ghost) { ghost(run); } });
+      const stacked = meta.runs.some(run => run.ghost);  // overlaid runs: labels one above the other
       meta.runs.forEach((run, k) => {
         const el = document.createElement("div");
         el.className = "walkopt-label";
-        el.style.cssText = "position:absolute;transform:translate(-50%," + (-130 - 120 * k) + "%);font:bold 14px sans-serif;" +
+        const up = -130 - (stacked ? 120 * k : 0);
+        el.style.cssText = "position:absolute;transform:translate(-50%," + up + "%);font:bold 14px sans-serif;" +
           "padding:2px 6px;border-radius:3px;background:rgba(255,255,255,0.85);pointer-events:none;" +
           "white-space:nowrap;z-index:10;color:" + run.color;
         document.body.appendChild(el);
@@ -145,9 +147,10 @@ PAGE_JS = r"""
     root().visible = true;
     viewer.set_dirty();
     const render = viewer.render.bind(viewer);
-    viewer.render = function () { follow(); tintAll(); render(); drawHud(); };
-    drawHud();
-    window.walkoptReady = performance.now();
+    viewer.render = function () {
+      follow(); tintAll(); render(); drawHud();
+      if (!window.walkoptReady) { window.walkoptReady = performance.now(); }  // the first frame drawn
+    };
   }
   const hide = setInterval(() => {
     if (window.viewer && viewer.scene_tree) { root().visible = false; clearInterval(hide); }
