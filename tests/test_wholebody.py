@@ -161,6 +161,9 @@ def test_mirrored_transform_decomposes_like_threejs() -> None:
 def test_view_cli_rejects_bad_input(capsys) -> None:
     with pytest.raises(ConfigError, match="--compare"):
         parse_compare("fixed,sideways")
+    with pytest.raises(ConfigError, match="--compare"):
+        parse_compare("linear,adaptive")  # one run under two names
+    assert parse_compare("linear, nonlinear") == ["linear", "nonlinear"]
     assert main(["view", "--scenario", "lateral-push", "--compare", "fixed,fixed"]) == 2
     assert main(["view", "--scenario", "moonwalk", "--html", "x.html"]) == 2
     assert main(["view", "--scenario", "walk", "--robot", "hal9000", "--html", "x.html"]) == 2
@@ -175,7 +178,7 @@ def test_view_parser_registers_on_any_subparsers() -> None:
     args = parser.parse_args(["view", "--scenario", "walk", "--html", "a.html", "--set", "a.b=1"])
     assert (args.scenario, args.compare, args.html, args.set) == (
         "walk",
-        "fixed,adaptive",
+        "fixed,linear",
         "a.html",
         ["a.b=1"],
     )
@@ -190,12 +193,68 @@ def test_view_params_robot_from_model_unless_set() -> None:
 
 
 def test_view_html_written(tmp_path, capsys) -> None:
+    import json
+    import re
+
     out = tmp_path / "walk.html"
-    argv = ["view", "--scenario", "walk", "--compare", "adaptive", "--html", str(out)]
-    assert main(argv + ["--set", "gait.steps=2"]) == 0
+    argv = ["view", "--scenario", "walk", "--compare", "linear,nonlinear", "--html", str(out)]
+    assert main(argv + ["--set", "gait.steps=2", "--camera", "side", "--follow"]) == 0
     page = out.read_text()
-    assert out.stat().st_size > 5e6 and "<script src=" not in page  # self-contained
+    assert out.stat().st_size > 3e6 and "<script src=" not in page  # self-contained
     assert "wrote" in capsys.readouterr().out
+    # the summaries of the very runs played, with their parameters
+    summary = json.loads((tmp_path / "walk.summary.json").read_text())
+    assert set(summary["runs"]) == {"linear", "nonlinear"}
+    assert summary["runs"]["linear"]["parameters"]["robot"]["com_height"] == pytest.approx(
+        talos_params().robot.com_height
+    )
+    # each distinct mesh file once: two robots, one table of meshes
+    table = json.loads(re.search(r"const WALKOPT_MESHES = (\[.*?\]);\n", page).group(1))
+    distinct = {m[1] for m in table}
+    assert len(table) == len(distinct) <= len(set(mesh_files())) < len(mesh_files())
+    assert "_meshfile" in page or "WALKOPT_COMMANDS" in page
+
+
+def mesh_files() -> list[str]:
+    return [o.meshPath for o in talos().visual_model.geometryObjects]
+
+
+def test_view_rejects_bad_options(tmp_path) -> None:
+    base = ["view", "--scenario", "walk", "--html", str(tmp_path / "x.html")]
+    assert main([*base, "--camera", "fisheye"]) == 2
+    assert main([*base, "--video", "x.avi"]) == 2
+    assert main([*base, "--video", "x.gif", "--video-size", "10x10"]) == 2
+    assert not list(tmp_path.iterdir())  # refused before any work
+
+
+def test_view_help_lists_every_scenario(capsys) -> None:
+    from walkopt.simulation.scenarios import SCENARIOS
+
+    with pytest.raises(SystemExit):
+        main(["view", "--help"])
+    text = "".join(capsys.readouterr().out.split())  # argparse wraps lines at hyphens
+    assert all(name in text for name in SCENARIOS)
+
+
+def test_constant_tracks_dropped_and_labels_kept() -> None:
+    from walkopt.viz.meshcat_scene import SceneOptions, prepare_playbacks, scene_commands
+
+    results = {"linear": talos_run("walk", "adaptive")}
+    pbs = prepare_playbacks(results, talos(), SceneOptions())
+    cmds = scene_commands(pbs, talos(), SceneOptions(), progress=lambda _: None)
+    anim = cmds[-1]
+    assert anim["type"] == "set_animation" and anim["options"]["play"] is False
+    names = [t["name"] for a in anim["animations"] for t in a["clip"]["tracks"]]
+    # Talos' meshes never change scale while walking: no scale track but the support markers'
+    scaled = [
+        a["path"]
+        for a in anim["animations"]
+        if any(t["name"] == ".scale" for t in a["clip"]["tracks"])
+    ]
+    assert scaled and all("/support/" in p for p in scaled), scaled
+    assert names.count(".position") > 50
+    meta = next(c for c in cmds if c.get("path") == "/walkopt_meta")
+    assert '"name": "linear"' in meta["value"]
 
 
 def test_view_serves_until_stopped_and_stops_its_server(tmp_path) -> None:
@@ -223,3 +282,55 @@ def test_view_serves_until_stopped_and_stops_its_server(tmp_path) -> None:
             proc.wait()
     with pytest.raises(urllib.error.URLError):  # the server went with it
         urllib.request.urlopen(url, timeout=5)
+
+
+def test_contrast_figure_and_outcomes(tmp_path) -> None:
+    from walkopt.viz.plots import outcome, plot_contrast
+
+    walk = talos_run("walk", "adaptive")
+    pushed = talos_run("lateral-push", "fixed")
+    assert outcome(walk) == "walked"  # not "recovered": nothing was pushed
+    assert outcome(pushed).startswith("fell at ")
+    assert outcome(talos_run("lateral-push", "adaptive")) == "recovered from the push"
+    path = plot_contrast(
+        {"fixed": pushed, "linear": talos_run("lateral-push", "adaptive")}, tmp_path / "c.png"
+    )
+    assert path.stat().st_size > 20_000
+
+
+def test_camera_presets_and_what_a_fall_looks_like() -> None:
+    from walkopt.geometry.sole import Sole
+    from walkopt.viz.meshcat_scene import SceneOptions, camera_preset, prepare_playbacks, tip_over
+
+    runs = {
+        "fixed": talos_run("lateral-push", "fixed"),
+        "linear": talos_run("lateral-push", "adaptive"),
+    }
+    pbs = prepare_playbacks(runs, talos(), SceneOptions())
+    assert camera_preset(pbs)[0] == "behind"  # a lateral push is seen from behind
+    fixed, linear = pbs
+    assert fixed.tips_over and fixed.fell_at == pytest.approx(runs["fixed"].diverged)
+    assert not linear.tips_over and linear.fell_at is None
+    assert fixed.shown_frames < len(fixed.trajectory.q)  # the IK's lost frames are not played
+    pivot, d = tip_over(fixed, Sole.from_robot(fixed.result.params.robot))
+    assert d[1] > 0.5 and pivot[2] == 0  # pushed to the left, it tips over a left edge
+    turn = view_params(None, [], talos(), "sharp-turn")
+    pbs = prepare_playbacks({"linear": run_scenario(turn, "sharp-turn", "adaptive")}, talos())
+    assert camera_preset(pbs)[0] == "above"  # a turn is seen from above
+
+
+def test_overlay_puts_the_runs_on_one_spot_ghosted() -> None:
+    import json
+
+    from walkopt.viz.meshcat_scene import SceneOptions, prepare_playbacks, scene_commands
+
+    options = SceneOptions(overlay=True)
+    runs = {"linear": talos_run("walk", "adaptive"), "fixed": talos_run("walk", "fixed")}
+    pbs = prepare_playbacks(runs, talos(), options)
+    assert [pb.ghost for pb in pbs] == [False, True]
+    np.testing.assert_array_equal(pbs[0].offset, pbs[1].offset)
+    cmds = scene_commands(pbs, talos(), options, progress=lambda _: None)
+    meta = json.loads(next(c for c in cmds if c.get("path") == "/walkopt_meta")["value"])
+    assert [r["ghost"] for r in meta["runs"]] == [False, True]
+    footprints = {c["path"].split("/")[3] for c in cmds if "/footprints/" in c.get("path", "")}
+    assert footprints == {"linear"}  # one set of footprints

@@ -401,7 +401,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``walkopt`` console script."""
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as e:  # --help, or a value refused by its type (one line already printed)
+        return e.code if isinstance(e.code, int) else 2
     try:
         return args.func(args)
     except WalkoptError as e:

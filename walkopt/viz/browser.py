@@ -1,6 +1,8 @@
 """Drive a headless Chromium (Debian's ``chromium`` + ``chromium-driver``) on a meshcat page.
 
-Used by the browser tests and by ``docs/visualization.md``'s screenshot. WebGL renders in
+Used by the browser tests, ``walkopt view --video`` / ``--stills`` and docs/visualization.md's
+pictures. walkopt's page (:mod:`walkopt.viz.page`) keeps the scene hidden until it is loaded
+(software WebGL would re-render it after every mesh) and sets ``window.walkoptReady``. WebGL renders in
 software (SwiftShader); root needs ``--no-sandbox``; ``--disable-software-rasterizer`` would kill
 WebGL. The page's ``viewer`` global is meshcat's ``Viewer``.
 """
@@ -30,24 +32,6 @@ FLAGS = (
     "--use-angle=swiftshader",
     "--hide-scrollbars",
 )
-
-_HIDE_JS = """
-const walkoptHide = setInterval(() => {
-  if (window.viewer && window.viewer.scene_tree) {
-    window.viewer.scene_tree.find(["meshcat"]).object.visible = false;
-    clearInterval(walkoptHide);
-  }
-}, 1);
-"""
-
-# Number of meshes under every ``visuals`` node, and whether the timeline has been set.
-_LOADED_JS = """
-const root = viewer.scene_tree.find(["meshcat"]).object;
-let meshes = 0;
-root.traverse(o => { if (o.name === "visuals") o.traverse(m => { if (m.isMesh) meshes += 1; }); });
-const a = viewer.animator;
-return [meshes, (a && a.duration) ? a.duration : 0];
-"""
 
 # Pixel coordinates of points given in the frame of a scene node, through the page's camera.
 _PROJECT_JS = """
@@ -86,9 +70,6 @@ class Browser:
         options.add_argument(f"--window-size={width},{height}")
         self.driver = webdriver.Chrome(options=options, service=Service(CHROMEDRIVER))
         self.driver.set_script_timeout(30)
-        # Software WebGL re-renders the whole scene after every mesh that arrives (10 s of 30 s
-        # for one Talos); keep /meshcat hidden until wait_until_loaded has seen all of them.
-        self.driver.execute_cdp_cmd("Page.addScriptToEvaluateOnNewDocument", {"source": _HIDE_JS})
 
     def open(self, url: str) -> None:
         self.driver.get(url)
@@ -96,21 +77,29 @@ class Browser:
     def js(self, script: str, *args):
         return self.driver.execute_script(script, *args)
 
-    def wait_until_loaded(self, meshes: int, timeout_s: float = 180.0) -> float:
-        """Block until ``meshes`` visual meshes are in the scene and the timeline is set; returns
-        the seconds waited. Raises TimeoutError with what was seen."""
+    def wait_until_ready(self, timeout_s: float = 120.0) -> float:
+        """Block until walkopt's page (:mod:`walkopt.viz.page`) has shown its scene, paused at
+        t = 0, and one frame has been drawn; returns the page's time of that moment [s] since
+        navigation started. Raises TimeoutError."""
         start = time.monotonic()
-        seen = [0, 0]
         while time.monotonic() - start < timeout_s:
             try:
-                seen = self.js(_LOADED_JS)
-            except Exception:  # the page (or viewer) is not there yet
-                seen = [0, 0]
-            if seen[0] >= meshes and seen[1] > 0:
-                self.js('viewer.scene_tree.find(["meshcat"]).object.visible = true;')
-                return time.monotonic() - start
-            time.sleep(0.25)
-        raise TimeoutError(f"after {timeout_s} s: {seen[0]}/{meshes} meshes, duration {seen[1]}")
+                ready = self.js("return window.walkoptReady || 0;")
+            except Exception:  # the page is not there yet
+                ready = 0
+            if ready:
+                self.settle()
+                return float(ready) / 1e3
+            time.sleep(0.05)
+        raise TimeoutError(f"walkopt's page not ready after {timeout_s} s")
+
+    def duration(self) -> float:
+        """The timeline's duration [s]."""
+        return float(self.js("return viewer.animator.duration;"))
+
+    def time(self) -> float:
+        """The timeline's current time [s] (the largest action time)."""
+        return float(self.js("return Math.max(0, ...viewer.animator.actions.map(a => a.time));"))
 
     def prepare(self) -> None:
         """Hide meshcat's control panel so that it does not cover pixels."""
@@ -119,7 +108,7 @@ class Browser:
     def seek(self, t: float) -> None:
         """Pause the timeline at ``t`` [s] and wait for two rendered frames."""
         self.js("viewer.animator.pause(); viewer.animator.seek(arguments[0]);", t)
-        self._settle()
+        self.settle()
 
     def set_visible(self, path: str, visible: bool) -> None:
         """meshcat ``set_property visible`` on ``path`` (e.g. ``/meshcat/playback``)."""
@@ -129,9 +118,10 @@ class Browser:
             path,
             visible,
         )
-        self._settle()
+        self.settle()
 
-    def _settle(self) -> None:
+    def settle(self) -> None:
+        """Mark the scene dirty and wait for two rendered frames."""
         self.driver.execute_async_script(
             "const done = arguments[0]; viewer.set_dirty();"
             " requestAnimationFrame(() => requestAnimationFrame(() => done(true)));"
@@ -163,14 +153,15 @@ class Browser:
 
 
 def screenshot_page(
-    url: str, png: Path, time_s: float, meshes: int, width: int = 1200, height: int = 700
-) -> Path:
-    """Screenshot of a meshcat page (file:// or the live server) paused at ``time_s`` [s], once
-    ``meshes`` visual meshes are in; the control panel hidden. Used for docs/figures."""
+    url: str, pngs: dict[float, Path], width: int = 1000, height: int = 560
+) -> list[Path]:
+    """Screenshots of walkopt's page (file:// or the live server's ``/walkopt/``) paused at each
+    time [s] of ``pngs`` (time -> PNG path), the control panel hidden. Used for docs/figures."""
     with Browser(width, height) as b:
         b.open(url)
-        b.wait_until_loaded(meshes)
+        b.wait_until_ready()
         b.prepare()
-        b.seek(time_s)
-        b.screenshot(Path(png))
-    return Path(png)
+        for t, png in pngs.items():
+            b.seek(float(t))
+            b.screenshot(Path(png))
+    return [Path(p) for p in pngs.values()]
