@@ -17,9 +17,9 @@ demo: $(BIN)/.installed
 	$(MAKE) playback
 
 # Whole-body playback of the contrast (issue 12, docs/visualization.md): a diagonal push between
-# the push tolerances of the linear (0.126 m/s) and the nonlinear MPC (0.148 m/s): the linear MPC
+# the push tolerances of the linear (0.142 m/s) and the nonlinear MPC (0.167 m/s): the linear MPC
 # falls, the nonlinear one recovers by turning a foot. One offline HTML file, its GIF, the figure.
-CONTRAST := --scenario diagonal-push --compare linear,nonlinear --set push.time=2.1 --set push.dv=0.137
+CONTRAST := --scenario diagonal-push --compare linear,nonlinear --set push.time=2.15 --set push.dv=0.154
 # The GIF is rendered in Debian's headless Chromium (apt-get install chromium chromium-driver).
 playback: $(BIN)/.installed
 	$(BIN)/walkopt view $(CONTRAST) --tolerance --html $(OUT)/contrast/playback.html \

@@ -34,7 +34,7 @@ from walkopt.viz.meshcat_server import MeshcatServer
 from walkopt.wholebody.robot import load_humanoid
 
 ARTIFACTS = Path(__file__).resolve().parents[1] / "out" / "test-artifacts" / "browser"
-CONTRAST = ["push.time=2.1", "push.dv=0.137"]  # diagonal-push, between the two tolerances
+CONTRAST = ["push.time=2.15", "push.dv=0.154"]  # diagonal-push, between the two tolerances
 
 
 @pytest.fixture(scope="module")

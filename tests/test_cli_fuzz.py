@@ -73,7 +73,7 @@ def commands(draw, base: Path) -> list[str]:
     )
     config = option("--config", [str(base / "good.toml")], [str(base / "bad.toml"), p["folder"], p["missing"]])  # fmt: skip
     cmd = draw(st.sampled_from(["simulate", "push-tolerance", "viability", "map", "sweep",
-                                "codegen", "export-qps", "compare", "demo", "bench"]))  # fmt: skip
+                                "codegen", "export-qps", "compare", "demo", "bench", "view"]))  # fmt: skip
     argv = [cmd]
     if cmd == "simulate":
         argv += draw(option("--scenario", ["walk", "lateral-push"], ["moonwalk", ""]))
@@ -106,6 +106,13 @@ def commands(draw, base: Path) -> list[str]:
     elif cmd == "compare":
         argv += ["--no-tolerance", "--scenario", "walk"]
         argv += draw(option("--out", out_dir_benign, hostile_dir))
+    elif cmd == "view":  # the playback takes a minute: only refused forms are drawn
+        apex = [v for v in NUMBERS if v != "0"]  # an apex of 0 m is allowed
+        refused = ([["--rate", v] for v in NUMBERS] + [["--apex", v] for v in apex]
+                   + [["--video-fps", v] for v in NUMBERS]
+                   + [["--html", v] for v in [*hostile_file, "x.txt"]])  # fmt: skip
+        argv += ["--scenario", "walk", *draw(st.sampled_from(refused))]
+        argv += [] if "--html" in argv else ["--html", p["missing"] + ".html"]
     else:  # demo and bench run for minutes: only their refused forms are drawn
         argv += ["--out" if cmd == "demo" else "--json", draw(st.sampled_from(hostile_dir if cmd == "demo" else hostile_file))]  # fmt: skip
     return argv + draw(config) + draw(sets()) + SHORT
@@ -119,10 +126,7 @@ def commands(draw, base: Path) -> list[str]:
 @given(data=st.data())
 def test_every_command_ends_cleanly(base, capsys, data):
     argv = data.draw(commands(base))
-    try:
-        code = main(argv)
-    except SystemExit as e:  # argparse refusing a value
-        code = e.code
+    code = main(argv)
     out, err = capsys.readouterr()
     assert code in (0, 2), (argv, code, err)
     if code == 2:
@@ -155,10 +159,7 @@ def test_every_command_ends_cleanly(base, capsys, data):
     ],
 )
 def test_regressions_are_one_line(argv, fragment, capsys):
-    try:
-        code = main(argv)
-    except SystemExit as e:
-        code = e.code
+    code = main(argv)
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and fragment in err[0], err
 
@@ -167,9 +168,7 @@ def test_output_paths_are_checked_before_computing(base, capsys):
     for argv in (["simulate", "--json", str(base / "a_folder")],
                  ["simulate", "--out", str(base / "a_file.json")],
                  ["codegen", "--out", str(base / "a_file.json" / "x")]):  # fmt: skip
-        with pytest.raises(SystemExit) as e:
-            main(argv)
-        assert e.value.code == 2
+        assert main(argv) == 2
     assert "is invalid" in capsys.readouterr().err
 
 

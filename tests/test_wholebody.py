@@ -176,7 +176,7 @@ def test_view_parser_registers_on_any_subparsers() -> None:
     parser = argparse.ArgumentParser()
     add_view_parser(parser.add_subparsers(dest="command"))
     args = parser.parse_args(["view", "--scenario", "walk", "--html", "a.html", "--set", "a.b=1"])
-    assert (args.scenario, args.compare, args.html, args.set) == (
+    assert (args.scenario, args.compare, str(args.html), args.set) == (
         "walk",
         "fixed,linear",
         "a.html",
@@ -230,8 +230,7 @@ def test_view_rejects_bad_options(tmp_path) -> None:
 def test_view_help_lists_every_scenario(capsys) -> None:
     from walkopt.simulation.scenarios import SCENARIOS
 
-    with pytest.raises(SystemExit):
-        main(["view", "--help"])
+    assert main(["view", "--help"]) == 0
     text = "".join(capsys.readouterr().out.split())  # argparse wraps lines at hyphens
     assert all(name in text for name in SCENARIOS)
 

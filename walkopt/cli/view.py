@@ -5,8 +5,8 @@
                  [--follow] [--tolerance] [--config FILE] [--set SECTION.KEY=VALUE ...]
 
 ``--compare linear,nonlinear`` is the contrast of issue 12: with ``--scenario diagonal-push --set
-push.time=2.1 --set push.dv=0.137`` (between the two push tolerances, measured 0.126 and
-0.148 m/s) the linear MPC falls and the nonlinear one recovers with a turned foot (Makefile's
+push.time=2.15 --set push.dv=0.154`` (between the two push tolerances, measured 0.142 and
+0.167 m/s) the linear MPC falls and the nonlinear one recovers with a turned foot (Makefile's
 ``playback`` target, docs/visualization.md).
 
 The robot model sets the MPC's ``robot.com_height``, ``robot.mass`` and sole (its half-sitting
