@@ -6,8 +6,11 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
+import pytest
 
 from walkopt.config import Params
+from walkopt.controllers import WalkingMPC
+from walkopt.exceptions import ConstraintSetError
 from walkopt.formulation.constraints import Constraint, ConstraintSet, constraint_set
 from walkopt.simulation.closed_loop import simulate
 from walkopt.simulation.metrics import summarize
@@ -75,3 +78,17 @@ def test_solver_failure_mid_walk_gives_the_shifted_plan():
     assert not plan.success
     assert "fallback: plan of sample" in plan.status
     assert np.all(np.isfinite(plan.jerk)) and np.any(plan.jerk != 0)
+
+
+@pytest.mark.parametrize(
+    "extra,fragment",
+    [
+        (["not a set"], "'not a set' is not a ConstraintSet"),
+        ([constraint_set("text", lambda h: ("h.com[:, 1]", -0.1, 0.1))], "constraint set 'text'"),
+        ([constraint_set("bound", lambda h: (h.com[:, 1], "low", 0.1))], "constraint set 'bound'"),
+    ],
+)
+def test_a_bad_user_set_is_one_precise_error(extra, fragment):
+    with pytest.raises(ConstraintSetError) as e:
+        WalkingMPC(Params(), extra)
+    assert fragment in str(e.value) and "\n" not in str(e.value)

@@ -19,6 +19,10 @@ class NonlinearConstraintError(WalkoptError):
     """A constraint set given to the linear MPC is not linear in the decision variables."""
 
 
+class ConstraintSetError(WalkoptError, TypeError):
+    """A user's constraint set is not a ConstraintSet, or its rows are not CasADi expressions."""
+
+
 class UnknownNameError(WalkoptError, KeyError):
     """An unknown solver, scenario or option name."""
 

@@ -32,9 +32,9 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from walkopt.analysis.points import Point, check_point, code_version, evaluate, point_key
-from walkopt.analysis.push_tolerance import progress_bar
 from walkopt.config import Params
 from walkopt.exceptions import ConfigError
+from walkopt.simulation.progress import progress_bar
 
 RESULTS_FORMAT = 1
 PR_SET_PDEATHSIG = 1  # linux/prctl.h

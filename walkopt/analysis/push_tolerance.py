@@ -9,17 +9,15 @@ from __future__ import annotations
 
 import functools
 import math
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass
-
-from tqdm import tqdm
 
 from walkopt.config import Params
 from walkopt.controllers import MPCBase, make_mpc
 from walkopt.exceptions import ConfigError
 from walkopt.simulation.closed_loop import SimulationResult, simulate
 from walkopt.simulation.metrics import judge_fall, sole_distances
+from walkopt.simulation.progress import progress_bar
 from walkopt.simulation.push import Push, check_push_time, mass_ratio_of_dv
 
 DV_MAX = 1.5  # m/s, upper end of the bisection bracket
@@ -35,13 +33,6 @@ class Tolerance:
     mass_ratio: float
     first_fall_reason: str | None
     runs: int
-
-
-def progress_bar(total: int, desc: str, *, initial: int = 0, unit: str = "run", show=None) -> tqdm:
-    """One progress line with an ETA on stderr; ``show=None``: only when stderr is a terminal
-    (tqdm's ``disable=None``), ``False``: never."""
-    return tqdm(total=total, initial=initial, desc=desc, unit=unit, file=sys.stderr,
-                disable=None if show is None else not show, dynamic_ncols=True)  # fmt: skip
 
 
 @functools.lru_cache(maxsize=16)

@@ -26,7 +26,7 @@ import casadi as ca
 import numpy as np
 
 from walkopt.config import Params
-from walkopt.exceptions import NonlinearConstraintError
+from walkopt.exceptions import ConstraintSetError, NonlinearConstraintError
 from walkopt.formulation.constraints import (
     ConstraintSet,
     CoPConstraint,
@@ -158,8 +158,20 @@ class Formulation:
         cost = sum((t.expression(h) for t in default_costs(p)), ca.SX(0))
         expressions, lowers, uppers, self.rows, start = [], [], [], {}, 0
         linear = not self.orientations_free
+        for cs in self.extra_constraints:
+            if not isinstance(cs, ConstraintSet):
+                raise ConstraintSetError(
+                    f"extra_constraints: {cs!r} is not a ConstraintSet (use constraint_set(name, f))"
+                )
         for cs in [*default_constraints(p, self.sole), *self.extra_constraints]:
-            c = cs.constraint(h)
+            try:
+                c = cs.constraint(h)
+            except (TypeError, ValueError, NotImplementedError, RuntimeError) as e:
+                first = (str(e).strip().splitlines() or [type(e).__name__])[0]
+                raise ConstraintSetError(
+                    f"constraint set {cs.name!r}: its rows must be CasADi expressions of the "
+                    f"horizon and numeric bounds ({first[:120]})"
+                ) from None
             _check_rows(cs.name, c.expression, c.lower, c.upper, w, linear)
             if c.expression.shape[0] == 0 or not ca.depends_on(c.expression, w):
                 if cs in self.extra_constraints:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from walkopt.simulation.progress import progress_bar
 from walkopt.viz.browser import Browser
 from walkopt.viz.meshcat_scene import Playback, SceneOptions, save_html
 from walkopt.wholebody.robot import Humanoid
@@ -38,12 +39,14 @@ def render_frames(
         b.prepare()
         times = frame_times(b.duration(), fps)
         progress(f"[view] video: {len(times)} frames at {fps:g} Hz, {width}x{height}")
-        for t in times:
-            b.seek(float(t))
-            img = Image.open(io.BytesIO(b.driver.get_screenshot_as_png())).convert("RGB")
-            if img.size != (width, height):
-                img = img.resize((width, height))
-            yield np.asarray(img)
+        with progress_bar(len(times), "video", unit="frame") as bar:
+            for t in times:
+                b.seek(float(t))
+                img = Image.open(io.BytesIO(b.driver.get_screenshot_as_png())).convert("RGB")
+                if img.size != (width, height):
+                    img = img.resize((width, height))
+                bar.update()
+                yield np.asarray(img)
 
 
 def record_video(

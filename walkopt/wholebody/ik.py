@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from walkopt.simulation.progress import progress_bar
 from walkopt.wholebody.robot import Humanoid
 
 
@@ -269,17 +270,19 @@ class WholeBodyIK:
         pos_err, rot_err = np.zeros((M, 2)), np.zeros((M, 2))
         com_err, iters = np.zeros(M), np.zeros(M, dtype=int)
         conv = np.zeros(M, dtype=bool)
-        for i in range(M):
-            n = self.settings.first_iterations if i == 0 else self.settings.max_iterations
-            q, err, iters[i], conv[i] = self.solve_frame(
-                q, targets.com[i], targets.foot_position[i], targets.foot_yaw[i], n
-            )
-            out_q[i] = q
-            pos_err[i], rot_err[i], com_err[i] = (
-                err["foot_position"],
-                err["foot_orientation"],
-                err["com"],
-            )
+        with progress_bar(M, "IK", unit="frame") as bar:
+            for i in range(M):
+                n = self.settings.first_iterations if i == 0 else self.settings.max_iterations
+                q, err, iters[i], conv[i] = self.solve_frame(
+                    q, targets.com[i], targets.foot_position[i], targets.foot_yaw[i], n
+                )
+                out_q[i] = q
+                pos_err[i], rot_err[i], com_err[i] = (
+                    err["foot_position"],
+                    err["foot_orientation"],
+                    err["com"],
+                )
+                bar.update()
         iq = self.bounded_v[:, 1]
         excess = np.maximum(out_q[:, iq] - self.upper[iq], self.lower[iq] - out_q[:, iq])
         return IKTrajectory(
