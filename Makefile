@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 OUT ?= out/demo
 
-.PHONY: demo playback test lint bench fuzz clean
+.PHONY: demo playback figures test lint bench fuzz clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +27,20 @@ playback: $(BIN)/.installed
 	@if [ -x /usr/bin/chromium ] && [ -x /usr/bin/chromedriver ]; then \
 		$(BIN)/walkopt view $(CONTRAST) --video $(OUT)/contrast/playback.gif; \
 	else echo "no /usr/bin/chromium + chromedriver: $(OUT)/contrast/playback.gif skipped"; fi
+
+# The figures of docs/ that come from the demo and from `walkopt compare` (docs/reproduction.md,
+# docs/nonlinear.md); the playback's are written by `make playback`, the studies' by `walkopt studies`.
+FIG := out/figures
+figures: $(BIN)/.installed
+	$(BIN)/walkopt demo --out $(FIG)
+	cp $(FIG)/walk/adaptive_top_view.png docs/figures/walk.png
+	cp $(FIG)/lateral-push/comparison.png docs/figures/lateral_push.png
+	cp $(FIG)/diagonal-push/comparison.png docs/figures/diagonal_push.png
+	cp $(FIG)/lateral-push/adaptive_time_series.png docs/figures/lateral_push_time_series.png
+	cp $(FIG)/turn-push/turn-push_linear_vs_nonlinear.png docs/figures/nonlinear_turn_push.png
+	for s in lateral-push sharp-turn; do \
+		$(BIN)/walkopt compare --scenario $$s --no-tolerance --out $(FIG)/$$s-compare && \
+		cp $(FIG)/$$s-compare/$$s"_linear_vs_nonlinear.png" docs/figures/nonlinear_$$(echo $$s | tr - _).png; done
 
 lint: $(BIN)/.installed
 	$(BIN)/ruff check walkopt tests examples
