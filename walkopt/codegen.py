@@ -3,11 +3,11 @@ only a C99 compiler and libm.
 
 - ``walkopt_qp_data.c/.h``: CasADi's code generator applied to the *same* ``casadi.Function`` the
   Python MPC evaluates (:attr:`walkopt.formulation.Formulation.qp`), user constraint sets included;
-  its Hessian output is left out because it is constant: its Cholesky factor L and J = L⁻ᵀ are
-  computed here, once, and written as tables.
+  its Hessian output is left out because it is constant: H⁻¹ is computed here, once, and written
+  as a table.
 - ``walkopt_tables.h``: sizes, the gait's support schedule (which footsteps support each sample,
-  lift-off and touchdown samples), the sole, L and J, and the reference footsteps of the
-  configuration (used by ``main.c``).
+  lift-off and touchdown samples), the sole, H⁻¹, the reference footsteps of the configuration
+  (used by ``main.c``), and per gait phase the dual matrix G = A H⁻¹ Aᵀ of the solver (below).
 - ``walkopt_lmpc.c/.h``, ``wqp.c/.h``, ``main.c``, ``Makefile``, ``CMakeLists.txt``: copied from
   ``codegen/templates`` and ``codegen/solver``. Generated files are never edited by hand.
 """
@@ -24,9 +24,13 @@ from walkopt.config import Params
 from walkopt.constraints import ConstraintSet
 from walkopt.exceptions import ConfigError
 from walkopt.formulation.horizon import ParameterSymbols
+from walkopt.gait.schedule import FeetState
 from walkopt.mpc import WalkingMPC
 
 ROOT = Path(__file__).resolve().parents[1] / "codegen"
+# Above this many doubles in all (8 bytes each), the per-phase G tables are left out (the solver
+# then forms the columns of G it needs at run time).
+MAX_GRAM_DOUBLES = 1_500_000
 TEMPLATES = ("walkopt_lmpc.h", "walkopt_lmpc.c", "main.c", "Makefile", "CMakeLists.txt")
 
 
@@ -92,15 +96,18 @@ def generate(
         + source.read_text()
     )
 
-    # Constant Hessian: factorise once.
-    values = mpc.schedule.parameters(0, *mpc.initial_state())
+    # Constant Hessian: invert once.
+    com, feet0 = mpc.initial_state()
+    values = mpc.schedule.parameters(0, com, feet0)
     H = np.array(f.qp(**values)["H"])
-    L = np.linalg.cholesky(H)
-    J = np.linalg.inv(L).T
+    np.linalg.cholesky(H)  # raises unless positive definite
+    Hinv = np.linalg.inv(H)
+    Hinv = (Hinv + Hinv.T) / 2
     starts, offset = [], 0
     for s in shapes.values():
         starts.append(offset)
         offset += s[0] * s[1]
+    key, key_index, phase_of, grams = _phases(mpc, list(shapes), inputs, A, Hinv)
     support = np.full((t.end_sample + N + 1, 2), -1, dtype=int)
     for s in range(t.end_sample + N + 1):
         feet = t.support(s).footsteps
@@ -125,6 +132,8 @@ def generate(
         "WALKOPT_CASADI_RES": data.sz_res(),
         "WALKOPT_CASADI_IW": data.sz_iw(),
         "WALKOPT_CASADI_W": data.sz_w(),
+        "WALKOPT_N_KEY": len(key_index),
+        "WALKOPT_N_PHASES": len(grams),
     }
     floats = {
         "WALKOPT_T": t.T,
@@ -140,8 +149,14 @@ def generate(
         *(f"#define {k} {v!r}" for k, v in floats.items()),
         *(f"#define WALKOPT_P_{k.upper()} {s}" for k, s in zip(shapes, starts, strict=True)),
         _array("walkopt_param_start", np.array(starts), "int"),
-        _array("walkopt_L", L),
-        _array("walkopt_Jinit", J),
+        _array("walkopt_Hinv", Hinv),
+        "/* per gait phase: the parameter entries A depends on (indices into the parameter vector),",
+        " * their values when the phase's G = A H^-1 A' was computed, the phase of each sample (-1:",
+        " * none) and G (row-major) */",
+        _array("walkopt_key_index", np.array(key_index or [0]), "int"),
+        _array("walkopt_phase_key", np.array(key) if len(key) else np.zeros(1)),
+        _array("walkopt_phase_of", np.array(phase_of), "int"),
+        _array("walkopt_gram", np.array(grams) if grams else np.zeros(1)),
         _array("walkopt_sole_normals", f.sole.normals),
         _array("walkopt_sole_offsets", f.sole.offsets),
         "/* footsteps supporting sample s (the second is -1 in single support) */",
@@ -161,3 +176,36 @@ def generate(
     for name in ("wqp.c", "wqp.h"):
         shutil.copy(ROOT / "solver" / name, out / name)
     return out
+
+
+def _phases(
+    mpc: WalkingMPC, names: list[str], inputs: list, A: ca.SX, Hinv: np.ndarray
+) -> tuple[list[float], list[int], list[int], list[np.ndarray]]:
+    """The constraint matrix A depends on a few parameters only (support weights, yaws, sides):
+    their indices in the parameter vector, and for each sample of the walk with the
+    configuration's reference footsteps their values (the phase's key) and G = A H⁻¹ Aᵀ, one per
+    distinct key. The C code uses a phase's G only when the tick's key equals it exactly."""
+    f, t = mpc.formulation, mpc.timing
+    p = ca.vertcat(*(ca.vec(s) for s in inputs))
+    key_index = sorted(set(ca.jacobian(ca.vec(A), p).sparsity().get_col()))
+    matrix = ca.Function("A", inputs, [A])
+    ref = mpc.reference
+    keys: dict[bytes, int] = {}
+    key, phase_of, grams = [], [], []
+    com, _ = mpc.initial_state()
+    for k in range(t.end_sample):
+        c = t.known(k)
+        feet = FeetState(ref.positions[: c + 1].copy(), ref.theta[: c + 1].copy(), ref.positions[c])
+        values = mpc.schedule.parameters(k, com, feet)
+        vec = np.concatenate([np.asarray(values[n], dtype=float).ravel(order="F") for n in names])
+        kv = vec[key_index]
+        if kv.tobytes() not in keys:
+            keys[kv.tobytes()] = len(grams)
+            Ak = np.array(matrix(*(values[n] for n in names)))
+            G = Ak @ Hinv @ Ak.T
+            grams.append((G + G.T) / 2)
+            key.extend(kv.tolist())
+        phase_of.append(keys[kv.tobytes()])
+    if sum(g.size for g in grams) > MAX_GRAM_DOUBLES:
+        return [], key_index, [-1] * t.end_sample, []
+    return key, key_index, phase_of, grams

@@ -5,8 +5,8 @@
  * median and 99th-percentile time per solve.
  *
  * usage: wqp_harness IN OUT REPEATS SHIFT SHIFTED_ROWS
- * IN:  int32 n, m, K; then K times: L (n*n), J = L^-T (n*n), g (n), A (m*n), lb (m), ub (m)
- *      as float64
+ * IN:  int32 n, m, K, has_G; then K times: H^-1 (n*n), g (n), A (m*n), lb (m), ub (m), and
+ *      with has_G G = A H^-1 A' (m*m), as float64
  * OUT: K times: int32 status, int32 iterations, float64 x (n)
  */
 #define _POSIX_C_SOURCE 199309L
@@ -19,7 +19,7 @@
 
 int main(int argc, char **argv) {
     FILE *in, *out;
-    int dims[3], n, m, K, repeats, shift, shifted_rows, k, rep, i, n_warm = 0;
+    int dims[4], n, m, K, has_G, repeats, shift, shifted_rows, k, rep, i, n_warm = 0;
     size_t per;
     double *data, *x, *times, *wd;
     int *wi, *warm;
@@ -32,11 +32,13 @@ int main(int argc, char **argv) {
     shift = atoi(argv[4]);
     shifted_rows = atoi(argv[5]);
     in = fopen(argv[1], "rb");
-    if (in == NULL || fread(dims, sizeof(int), 3, in) != 3) return 2;
+    if (in == NULL || fread(dims, sizeof(int), 4, in) != 4) return 2;
     n = dims[0];
     m = dims[1];
     K = dims[2];
-    per = 2 * (size_t)n * (size_t)n + (size_t)n + (size_t)m * (size_t)n + 2 * (size_t)m;
+    has_G = dims[3];
+    per = (size_t)n * (size_t)n + (size_t)n + (size_t)m * (size_t)n + 2 * (size_t)m +
+          (has_G ? (size_t)m * (size_t)m : 0);
     data = malloc(per * (size_t)K * sizeof(double)); /* the harness may allocate; wqp does not */
     x = malloc((size_t)n * sizeof(double));
     times = malloc((size_t)K * (size_t)repeats * sizeof(double));
@@ -46,7 +48,7 @@ int main(int argc, char **argv) {
     if (!data || !x || !times || !wd || !wi || !warm) return 2;
     if (fread(data, sizeof(double), per * (size_t)K, in) != per * (size_t)K) return 2;
     fclose(in);
-    if (wqp_init(&w, n, m, wd, wi) != WQP_SOLVED) return 2;
+    if (wqp_init(&w, n, m) != WQP_SOLVED) return 2;
     out = fopen(argv[2], "wb");
     if (out == NULL) return 2;
     for (k = 0; k < K; ++k) {
@@ -55,15 +57,15 @@ int main(int argc, char **argv) {
         int status = 0;
         qp.n = n;
         qp.m = m;
-        qp.L = d;
-        qp.Jinit = d + (size_t)n * (size_t)n;
-        qp.g = qp.Jinit + (size_t)n * (size_t)n;
+        qp.Hinv = d;
+        qp.g = qp.Hinv + (size_t)n * (size_t)n;
         qp.A = qp.g + n;
         qp.lb = qp.A + (size_t)m * (size_t)n;
         qp.ub = qp.lb + m;
+        qp.G = has_G ? qp.ub + m : NULL;
         for (rep = 0; rep < repeats; ++rep) {
             double t0 = now();
-            status = wqp_solve(&qp, &w, warm, n_warm, x);
+            status = wqp_solve(&qp, &w, wd, wi, warm, n_warm, x);
             times[k * repeats + rep] = now() - t0;
         }
         fwrite(&status, sizeof(int), 1, out);
@@ -72,7 +74,7 @@ int main(int argc, char **argv) {
         /* next warm start: this active set, rows of the first block moved back by `shift` */
         n_warm = 0;
         for (i = 0; i < w.n_active; ++i) {
-            int c = w.active[i], row = c / 2;
+            int c = wqp_active(wi)[i], row = c / 2;
             if (row < shifted_rows) {
                 if (row - shift >= 0) warm[n_warm++] = 2 * (row - shift) + c % 2;
             } else {

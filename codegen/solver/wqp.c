@@ -1,247 +1,343 @@
-/* wqp: Goldfarb-Idnani dual active set for small dense QPs. See wqp.h. */
+/* wqp: Goldfarb-Idnani dual active set on the Gram matrix, for small dense QPs. See wqp.h. */
 #include "wqp.h"
 
 #include <math.h>
 
-#define AT(M, i, j, n) ((M)[(size_t)(i) * (size_t)(n) + (size_t)(j)])
+/* A working-set column slot holds, for constraint c of row r and sign s (+1 lower, -1 upper),
+ * s G(:, r): the change of every row value a_i'x per unit of c's multiplier. */
+
+typedef struct {
+    const wqp_qp *qp;
+    wqp_work *w;
+    int n, m;
+    double *lambda; /* n: multipliers, by working-set position */
+    double *R;      /* n x (n + 1), column-major: R'R = G_WW (upper triangular), column q: scratch */
+    double *W;      /* (n + 1) x m: column slots */
+    double *xu;     /* n: -H^-1 g */
+    double *s0;     /* m: A xu */
+    double *ax;     /* m: row values during a scan */
+    double *scale;  /* m: 1 / norm of each row, for choosing the most violated */
+    double *r, *h, *v; /* n each: scratch */
+    int *active;    /* n: constraint numbers, by position */
+    int *slot;      /* n + 1: column slot of each position (and of the candidate at n_active) */
+    int *inW;       /* m: 1 when a side of the row is in the working set, 2 redundant equality */
+} ctx;
 
 size_t wqp_doubles(int n, int m) {
-    return 2 * (size_t)n * (size_t)n + 4 * (size_t)n + (size_t)m + (size_t)n;
+    if (n < 1 || m < 0 || n > WQP_MAX_SIZE || m > WQP_MAX_SIZE) return 0;
+    return (size_t)WQP_DOUBLES((size_t)n, (size_t)m);
 }
 
 size_t wqp_ints(int n, int m) {
-    (void)m;
-    return (size_t)n;
+    if (n < 1 || m < 0 || n > WQP_MAX_SIZE || m > WQP_MAX_SIZE) return 0;
+    return (size_t)WQP_INTS((size_t)n, (size_t)m);
 }
 
-int wqp_init(wqp_work *w, int n, int m, double *doubles, int *ints) {
-    if (w == NULL || doubles == NULL || ints == NULL || n < 1 || m < 0) return WQP_BAD_INPUT;
+int wqp_init(wqp_work *w, int n, int m) {
+    if (w == NULL || wqp_doubles(n, m) == 0) return WQP_BAD_INPUT;
     w->n = n;
     w->m = m;
     w->max_iter = 10 * (n + 2 * m) + 10;
     w->tol = 1e-12;
     w->iterations = 0;
     w->n_active = 0;
-    w->active = ints;
-    w->J = doubles;
-    w->R = w->J + (size_t)n * (size_t)n;
-    w->d = w->R + (size_t)n * (size_t)n;
-    w->z = w->d + n;
-    w->r = w->z + n;
-    w->lambda = w->r + n;
-    w->rownorm = w->lambda + n;
     return WQP_SOLVED;
 }
 
-/* Normal and bound of one-sided constraint c: n'x >= b. */
-static double normal_dot(const wqp_qp *qp, int c, const double *v) {
-    const double *a = qp->A + (size_t)(c / 2) * (size_t)qp->n;
-    double s = 0.0;
-    int j;
-    for (j = 0; j < qp->n; ++j) s += a[j] * v[j];
-    return (c % 2) ? -s : s;
+const int *wqp_active(const int *ints) { return ints; }
+const double *wqp_lambda(const double *doubles) { return doubles; }
+
+static void lay_out(ctx *c, double *d, int *iw) {
+    const size_t n = (size_t)c->n, m = (size_t)c->m;
+    c->lambda = d;
+    c->R = c->lambda + n;
+    c->W = c->R + n * (n + 1);
+    c->xu = c->W + (n + 1) * m;
+    c->s0 = c->xu + n;
+    c->ax = c->s0 + m;
+    c->scale = c->ax + m;
+    c->r = c->scale + m;
+    c->h = c->r + n;
+    c->v = c->h + n;
+    c->active = iw;
+    c->slot = c->active + n;
+    c->inW = c->slot + n + 1;
 }
 
-static double bound_of(const wqp_qp *qp, int c) {
-    return (c % 2) ? -qp->ub[c / 2] : qp->lb[c / 2];
-}
-
-/* d = J' n_c */
-static void project(const wqp_qp *qp, wqp_work *w, int c) {
-    int n = qp->n, i, k;
-    const double *a = qp->A + (size_t)(c / 2) * (size_t)n;
-    double sign = (c % 2) ? -1.0 : 1.0;
-    for (k = 0; k < n; ++k) w->d[k] = 0.0;
-    for (i = 0; i < n; ++i) {
-        double ai = sign * a[i];
-        if (ai == 0.0) continue;
-        for (k = 0; k < n; ++k) w->d[k] += AT(w->J, i, k, n) * ai;
+/* Four partial sums: independent chains the compiler can pipeline (or vectorise). */
+static double dot(const double *a, const double *b, int n) {
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i = 0;
+    for (; i + 4 <= n; i += 4) {
+        s0 += a[i] * b[i];
+        s1 += a[i + 1] * b[i + 1];
+        s2 += a[i + 2] * b[i + 2];
+        s3 += a[i + 3] * b[i + 3];
     }
+    for (; i < n; ++i) s0 += a[i] * b[i];
+    return (s0 + s2) + (s1 + s3);
 }
 
-static void givens(double a, double b, double *c, double *s) {
-    double h = hypot(a, b);
-    if (h == 0.0) {
-        *c = 1.0;
-        *s = 0.0;
-    } else {
-        *c = a / h;
-        *s = b / h;
-    }
-}
-
-/* Rotate columns j, k of J by (c, s). */
-static void rotate_J(wqp_work *w, int j, int k, double c, double s) {
-    int n = w->n, i;
-    for (i = 0; i < n; ++i) {
-        double a = AT(w->J, i, j, n), b = AT(w->J, i, k, n);
-        AT(w->J, i, j, n) = c * a + s * b;
-        AT(w->J, i, k, n) = -s * a + c * b;
-    }
-}
-
-/* Append the constraint whose projection is in d: zero d[q+1..n-1] by rotations, R(:,q) = d. */
-static void add_column(wqp_work *w) {
-    int n = w->n, q = w->n_active, j, i;
-    for (j = n - 1; j > q; --j) {
-        double c, s;
-        if (w->d[j] == 0.0) continue;
-        givens(w->d[j - 1], w->d[j], &c, &s);
-        w->d[j - 1] = c * w->d[j - 1] + s * w->d[j];
-        w->d[j] = 0.0;
-        rotate_J(w, j - 1, j, c, s);
-    }
-    for (i = 0; i <= q; ++i) AT(w->R, i, q, n) = w->d[i];
-}
-
-/* Remove working-set entry l: shift R's columns and re-triangularise, rotating J alike. */
-static void drop(wqp_work *w, int l) {
-    int n = w->n, q = w->n_active, i, j;
-    for (j = l; j < q - 1; ++j) {
-        for (i = 0; i <= j + 1; ++i) AT(w->R, i, j, n) = AT(w->R, i, j + 1, n);
-        w->active[j] = w->active[j + 1];
-        w->lambda[j] = w->lambda[j + 1];
-    }
-    for (j = l; j < q - 1; ++j) {
-        double c, s;
-        double a = AT(w->R, j, j, n), b = AT(w->R, j + 1, j, n);
-        givens(a, b, &c, &s);
-        for (i = j; i < q - 1; ++i) {
-            double x = AT(w->R, j, i, n), y = AT(w->R, j + 1, i, n);
-            AT(w->R, j, i, n) = c * x + s * y;
-            AT(w->R, j + 1, i, n) = -s * x + c * y;
-        }
-        AT(w->R, j + 1, j, n) = 0.0;
-        rotate_J(w, j, j + 1, c, s);
-    }
-    w->n_active = q - 1;
-}
-
-static int is_active(const wqp_work *w, int c) {
+/* y += alpha x */
+static void axpy(double *y, double alpha, const double *x, int n) {
     int i;
-    for (i = 0; i < w->n_active; ++i)
-        if (w->active[i] == c || w->active[i] == (c ^ 1)) return 1;
-    return 0;
+    for (i = 0; i < n; ++i) y[i] += alpha * x[i];
+}
+
+static double *col(const ctx *c, int slot) { return c->W + (size_t)slot * (size_t)c->m; }
+
+static double sign_of(int con) { return (con & 1) ? -1.0 : 1.0; }
+
+static double bound_of(const wqp_qp *qp, int con) {
+    return (con & 1) ? -qp->ub[con >> 1] : qp->lb[con >> 1];
+}
+
+/* y = H^-1 b (H^-1 symmetric: y = sum_j b_j H^-1(j, :), contiguous rows). */
+static void hinv_times(const ctx *c, const double *b, double *y) {
+    const int n = c->n;
+    int i, j;
+    for (i = 0; i < n; ++i) y[i] = 0.0;
+    for (j = 0; j < n; ++j)
+        if (b[j] != 0.0) axpy(y, b[j], c->qp->Hinv + (size_t)j * (size_t)n, n);
+}
+
+/* Slot s := sign G(:, row) of constraint con, from the table or as A (H^-1 a_row). */
+static void fill_column(const ctx *c, int con, int s) {
+    const wqp_qp *qp = c->qp;
+    const int n = c->n, m = c->m, row = con >> 1;
+    const double sg = sign_of(con);
+    double *out = col(c, s);
+    int i;
+    if (qp->G != NULL) {
+        const double *gr = qp->G + (size_t)row * (size_t)m;
+        for (i = 0; i < m; ++i) out[i] = sg * gr[i];
+    } else {
+        hinv_times(c, qp->A + (size_t)row * (size_t)n, c->h);
+        for (i = 0; i < m; ++i) out[i] = sg * dot(qp->A + (size_t)i * (size_t)n, c->h, n);
+    }
+}
+
+/* a_row'x for the current multipliers (and `up` of the candidate in slot slot[q]). */
+static double row_value(const ctx *c, int row, double up) {
+    const int q = c->w->n_active;
+    double s = c->s0[row] + up * col(c, c->slot[q])[row];
+    int j;
+    for (j = 0; j < q; ++j) s += c->lambda[j] * col(c, c->slot[j])[row];
+    return s;
+}
+
+/* Remove position l from the working set: shift, then re-triangularise R by Givens rotations. */
+static void drop(ctx *c, int l) {
+    const int n = c->n, q = c->w->n_active;
+    double *R = c->R;
+    const int freed = c->slot[l];
+    int i, j, k;
+    c->inW[c->active[l] >> 1] = 0;
+    for (j = l; j < q - 1; ++j) {
+        c->active[j] = c->active[j + 1];
+        c->lambda[j] = c->lambda[j + 1];
+    }
+    for (j = l; j < q; ++j) c->slot[j] = c->slot[j + 1]; /* the candidate's slot moves down */
+    c->slot[q] = freed;
+    for (k = l; k < q - 1; ++k) { /* column k := column k + 1 (rows 0 .. k + 1) */
+        double *dst = R + (size_t)k * (size_t)n;
+        const double *src = dst + n;
+        for (i = 0; i <= k + 1; ++i) dst[i] = src[i];
+    }
+    for (j = l; j < q - 1; ++j) {
+        double *cj = R + (size_t)j * (size_t)n;
+        const double a = cj[j], b = cj[j + 1], hh = sqrt(a * a + b * b);
+        const double cs = hh > 0.0 ? a / hh : 1.0, sn = hh > 0.0 ? b / hh : 0.0;
+        cj[j] = hh;
+        cj[j + 1] = 0.0;
+        for (k = j + 1; k < q - 1; ++k) {
+            double *ck = R + (size_t)k * (size_t)n;
+            const double x = ck[j], y = ck[j + 1];
+            ck[j] = cs * x + sn * y;
+            ck[j + 1] = -sn * x + cs * y;
+        }
+    }
+    c->w->n_active = q - 1;
+}
+
+#define ADDED 0
+#define SKIPPED -1 /* a redundant equality row */
+
+/* Goldfarb-Idnani steps for the violated constraint p until it is added (ADDED) or proved
+ * redundant (equality rows only: SKIPPED); else WQP_INFEASIBLE or WQP_MAX_ITER. */
+static int add(ctx *c, int p, int equality) {
+    const int n = c->n, row_p = p >> 1;
+    const double sg_p = sign_of(p), b_p = bound_of(c->qp, p);
+    double up = 0.0, Gpp;
+    wqp_work *w = c->w;
+    fill_column(c, p, c->slot[w->n_active]);
+    Gpp = sg_p * col(c, c->slot[w->n_active])[row_p];
+    for (;;) {
+        const int q = w->n_active;
+        const double *cp = col(c, c->slot[q]);
+        double *Rq = c->R + (size_t)q * (size_t)n, *r = c->r;
+        double rho2 = Gpp, t1 = INFINITY, t2 = INFINITY, t, sp;
+        int i, j, l = -1;
+        if (++w->iterations > w->max_iter) return WQP_MAX_ITER;
+        /* R' u = G_Wp (u into column q of R), rho2 = G_pp - u'u: the Schur complement */
+        for (j = 0; j < q; ++j) {
+            const double *Rj = c->R + (size_t)j * (size_t)n;
+            const double s = sign_of(c->active[j]) * cp[c->active[j] >> 1] - dot(Rj, Rq, j);
+            Rq[j] = s / Rj[j];
+            rho2 -= Rq[j] * Rq[j];
+        }
+        /* r = R^-1 u = G_WW^-1 G_Wp: the multipliers' change per unit of p's */
+        for (j = 0; j < q; ++j) r[j] = Rq[j];
+        for (j = q - 1; j >= 0; --j) {
+            const double *Rj = c->R + (size_t)j * (size_t)n;
+            r[j] /= Rj[j];
+            for (i = 0; i < j; ++i) r[i] -= Rj[i] * r[j];
+        }
+        for (j = 0; j < q; ++j) {
+            const int con = c->active[j];
+            if (r[j] > 0.0 && c->qp->lb[con >> 1] != c->qp->ub[con >> 1] && c->lambda[j] / r[j] < t1) {
+                t1 = c->lambda[j] / r[j];
+                l = j;
+            }
+        }
+        sp = sg_p * row_value(c, row_p, up) - b_p;
+        /* rho2 = 0 when n_p depends on the working set: only a dual step is possible */
+        if (q < n && rho2 > 1e-12 * Gpp) {
+            t2 = -sp / rho2;
+        } else if (equality) {
+            if (fabs(sp) <= w->tol * (1.0 + fabs(b_p))) return SKIPPED;
+            return WQP_INFEASIBLE; /* equality rows only in the working set: no dual step */
+        }
+        t = t1 < t2 ? t1 : t2;
+        if (!isfinite(t)) return WQP_INFEASIBLE;
+        for (j = 0; j < q; ++j) c->lambda[j] -= t * r[j];
+        up += t;
+        if (t2 <= t1) {
+            Rq[q] = sqrt(rho2);
+            c->active[q] = p;
+            c->lambda[q] = up;
+            c->inW[row_p] = 1;
+            w->n_active = q + 1;
+            return ADDED;
+        }
+        drop(c, l);
+    }
 }
 
 /* The violated constraint to add: the first violated one of the warm list, else the most
- * violated (scaled by the row norm). Returns -1 when x is feasible. */
-static int choose(const wqp_qp *qp, wqp_work *w, const int *warm, int n_warm, int *next_warm,
-                  const double *x) {
-    int best = -1, c, i;
+ * violated (scaled by the row's norm). Returns -1 when x is feasible. */
+static int choose(ctx *c, const int *warm, int n_warm, int *next_warm) {
+    const wqp_qp *qp = c->qp;
+    const int m = c->m, q = c->w->n_active;
+    const double tol = c->w->tol;
+    int best = -1, con, i, j;
     double worst = 0.0;
     while (*next_warm < n_warm) {
-        c = warm[(*next_warm)++];
-        if (c < 0 || c >= 2 * qp->m || is_active(w, c)) continue;
-        if (!isfinite(bound_of(qp, c))) continue;
-        if (normal_dot(qp, c, x) - bound_of(qp, c) < -w->tol * (1.0 + fabs(bound_of(qp, c))))
-            return c;
+        double b;
+        con = warm[(*next_warm)++];
+        if (con < 0 || con >= 2 * m || c->inW[con >> 1]) continue;
+        b = bound_of(qp, con);
+        if (!isfinite(b)) continue;
+        if (sign_of(con) * row_value(c, con >> 1, 0.0) - b < -tol * (1.0 + fabs(b))) return con;
     }
-    for (i = 0; i < qp->m; ++i) { /* one dot product per row serves both of its sides */
-        const double *a = qp->A + (size_t)i * (size_t)qp->n;
-        double ax = 0.0, lo = qp->lb[i], up = qp->ub[i], s;
-        int j;
-        if (!isfinite(lo) && !isfinite(up)) continue;
-        for (j = 0; j < qp->n; ++j) ax += a[j] * x[j];
-        if (isfinite(lo) && !is_active(w, 2 * i)) {
-            s = ax - lo;
-            if (s < -w->tol * (1.0 + fabs(lo)) && s / w->rownorm[i] < worst) {
-                worst = s / w->rownorm[i];
-                best = 2 * i;
-            }
+    for (i = 0; i < m; ++i) c->ax[i] = c->s0[i];
+    for (j = 0; j < q; ++j) axpy(c->ax, c->lambda[j], col(c, c->slot[j]), m);
+    for (i = 0; i < m; ++i) {
+        const double lo = qp->lb[i], hi = qp->ub[i], ax = c->ax[i];
+        double s;
+        if (c->inW[i]) continue;
+        s = ax - lo;
+        if (s < -tol * (1.0 + fabs(lo)) && s * c->scale[i] < worst) {
+            worst = s * c->scale[i];
+            best = 2 * i;
         }
-        if (isfinite(up) && !is_active(w, 2 * i + 1)) {
-            s = up - ax;
-            if (s < -w->tol * (1.0 + fabs(up)) && s / w->rownorm[i] < worst) {
-                worst = s / w->rownorm[i];
-                best = 2 * i + 1;
-            }
+        s = hi - ax;
+        if (s < -tol * (1.0 + fabs(hi)) && s * c->scale[i] < worst) {
+            worst = s * c->scale[i];
+            best = 2 * i + 1;
         }
     }
     return best;
 }
 
-int wqp_solve(const wqp_qp *qp, wqp_work *w, const int *warm, int n_warm, double *x) {
-    int n, i, j, k, next_warm = 0;
-    if (qp == NULL || w == NULL || x == NULL || qp->n != w->n || qp->m != w->m) return WQP_BAD_INPUT;
-    if (qp->L == NULL || qp->g == NULL || (qp->m > 0 && (qp->A == NULL || qp->lb == NULL || qp->ub == NULL)))
+/* x = xu + H^-1 (sum_j lambda_j n_j), the multipliers first recomputed from G_WW lambda = b_W -
+ * N_W' xu with the final factor (the iterations' rounding does not accumulate). */
+static void primal(ctx *c, double *x, int refine) {
+    const int n = c->n, q = c->w->n_active;
+    double *lam = c->lambda;
+    int i, j;
+    if (refine) {
+        for (j = 0; j < q; ++j) { /* R' y = b */
+            const int con = c->active[j];
+            const double *Rj = c->R + (size_t)j * (size_t)n;
+            lam[j] = (bound_of(c->qp, con) - sign_of(con) * c->s0[con >> 1] - dot(Rj, lam, j)) / Rj[j];
+        }
+        for (j = q - 1; j >= 0; --j) { /* R lambda = y */
+            const double *Rj = c->R + (size_t)j * (size_t)n;
+            lam[j] /= Rj[j];
+            for (i = 0; i < j; ++i) lam[i] -= Rj[i] * lam[j];
+        }
+    }
+    for (i = 0; i < n; ++i) c->v[i] = 0.0;
+    for (j = 0; j < q; ++j)
+        axpy(c->v, sign_of(c->active[j]) * lam[j], c->qp->A + (size_t)(c->active[j] >> 1) * (size_t)n, n);
+    hinv_times(c, c->v, x);
+    for (i = 0; i < n; ++i) x[i] += c->xu[i];
+}
+
+int wqp_solve(const wqp_qp *qp, wqp_work *w, double *doubles, int *ints, const int *warm,
+              int n_warm, double *x) {
+    ctx c;
+    int n, m, i, next_warm = 0, status = WQP_SOLVED;
+    if (qp == NULL || w == NULL || doubles == NULL || ints == NULL || x == NULL) return WQP_BAD_INPUT;
+    if (qp->n != w->n || qp->m != w->m || wqp_doubles(qp->n, qp->m) == 0) return WQP_BAD_INPUT;
+    if (qp->Hinv == NULL || qp->g == NULL || (qp->m > 0 && (qp->A == NULL || qp->lb == NULL || qp->ub == NULL)))
         return WQP_BAD_INPUT;
     n = qp->n;
-    for (i = 0; i < n; ++i)
-        if (!(fabs(AT(qp->L, i, i, n)) > 0.0) || !isfinite(qp->g[i])) return WQP_BAD_INPUT;
-    for (i = 0; i < qp->m; ++i) {
-        double s = 0.0;
-        if (isnan(qp->lb[i]) || isnan(qp->ub[i]) || qp->lb[i] >= qp->ub[i]) return WQP_BAD_INPUT;
-        for (j = 0; j < n; ++j) s += AT(qp->A, i, j, n) * AT(qp->A, i, j, n);
-        w->rownorm[i] = s > 0.0 ? sqrt(s) : 1.0;
-    }
-    /* J = L^-T: given (constant Hessian) or solve L Y = I column by column, J = Y'. */
-    if (qp->Jinit != NULL) {
-        for (i = 0; i < n * n; ++i) w->J[i] = qp->Jinit[i];
-    } else for (j = 0; j < n; ++j) {
-        for (i = 0; i < n; ++i) {
-            double s = (i == j) ? 1.0 : 0.0;
-            for (k = 0; k < i; ++k) s -= AT(qp->L, i, k, n) * AT(w->J, j, k, n);
-            AT(w->J, j, i, n) = s / AT(qp->L, i, i, n);
-        }
-    }
-    /* x = -H^-1 g = -J J' g */
-    for (k = 0; k < n; ++k) {
-        double s = 0.0;
-        for (i = 0; i < n; ++i) s += AT(w->J, i, k, n) * qp->g[i];
-        w->d[k] = s;
-    }
+    m = qp->m;
     for (i = 0; i < n; ++i) {
-        double s = 0.0;
-        for (k = 0; k < n; ++k) s += AT(w->J, i, k, n) * w->d[k];
-        x[i] = -s;
+        const double hii = qp->Hinv[(size_t)i * (size_t)n + (size_t)i];
+        if (!(hii > 0.0) || !isfinite(hii) || !isfinite(qp->g[i])) return WQP_BAD_INPUT;
     }
+    for (i = 0; i < m; ++i) {
+        const double lo = qp->lb[i], hi = qp->ub[i];
+        if (isnan(lo) || isnan(hi) || lo > hi || (lo == hi && !isfinite(lo))) return WQP_BAD_INPUT;
+    }
+    c.qp = qp;
+    c.w = w;
+    c.n = n;
+    c.m = m;
+    lay_out(&c, doubles, ints);
     w->n_active = 0;
     w->iterations = 0;
-    for (;;) {
-        int p = choose(qp, w, warm, n_warm, &next_warm, x);
-        double up = 0.0;
-        if (p < 0) return WQP_SOLVED;
-        for (;;) {
-            int q = w->n_active, l = -1;
-            double t1 = INFINITY, t2 = INFINITY, t, zn = 0.0, dn = 0.0, sp;
-            if (++w->iterations > w->max_iter) return WQP_MAX_ITER;
-            project(qp, w, p);
-            for (i = 0; i < n; ++i) {
-                double s = 0.0;
-                for (k = q; k < n; ++k) s += AT(w->J, i, k, n) * w->d[k];
-                w->z[i] = s;
-            }
-            for (i = q - 1; i >= 0; --i) { /* R r = d(0:q) */
-                double s = w->d[i];
-                for (k = i + 1; k < q; ++k) s -= AT(w->R, i, k, n) * w->r[k];
-                w->r[i] = s / AT(w->R, i, i, n);
-            }
-            for (i = 0; i < q; ++i)
-                if (w->r[i] > 0.0 && w->lambda[i] / w->r[i] < t1) {
-                    t1 = w->lambda[i] / w->r[i];
-                    l = i;
-                }
-            for (k = 0; k < n; ++k) dn += w->d[k] * w->d[k];
-            for (k = q; k < n; ++k) zn += w->d[k] * w->d[k];
-            sp = normal_dot(qp, p, x) - bound_of(qp, p);
-            /* z = 0 when n_p depends on the working set: only a dual step is possible */
-            if (zn > 1e-14 * dn) t2 = -sp / zn;
-            t = t1 < t2 ? t1 : t2;
-            if (!isfinite(t)) return WQP_INFEASIBLE;
-            for (i = 0; i < q; ++i) w->lambda[i] -= t * w->r[i];
-            up += t;
-            if (isfinite(t2)) {
-                for (i = 0; i < n; ++i) x[i] += t * w->z[i];
-            }
-            if (t2 <= t1) {
-                add_column(w);
-                w->active[q] = p;
-                w->lambda[q] = up;
-                w->n_active = q + 1;
-                break;
-            }
-            drop(w, l);
+    for (i = 0; i <= n; ++i) c.slot[i] = i;
+    for (i = 0; i < m; ++i) {
+        double s;
+        c.inW[i] = 0;
+        if (qp->G != NULL) {
+            s = qp->G[(size_t)i * (size_t)m + (size_t)i];
+        } else {
+            const double *a = qp->A + (size_t)i * (size_t)n;
+            s = dot(a, a, n);
+        }
+        c.scale[i] = s > 0.0 ? 1.0 / sqrt(s) : 1.0;
+    }
+    /* xu = -H^-1 g, s0 = A xu */
+    hinv_times(&c, qp->g, c.xu);
+    for (i = 0; i < n; ++i) c.xu[i] = -c.xu[i];
+    for (i = 0; i < m; ++i) c.s0[i] = dot(qp->A + (size_t)i * (size_t)n, c.xu, n);
+    for (i = 0; i < m && status == WQP_SOLVED; ++i) { /* equality rows first, never dropped */
+        if (qp->lb[i] == qp->ub[i]) {
+            int s = add(&c, 2 * i, 1);
+            if (s == SKIPPED) c.inW[i] = 2;
+            else if (s != ADDED) status = s;
         }
     }
+    while (status == WQP_SOLVED) {
+        const int p = choose(&c, warm, n_warm, &next_warm);
+        if (p < 0) break;
+        status = add(&c, p, 0);
+    }
+    primal(&c, x, status == WQP_SOLVED);
+    return status;
 }

@@ -11,8 +11,7 @@ unsigned long walkopt_lmpc_workspace_size(void) { return (unsigned long)sizeof(w
 
 int walkopt_lmpc_init(walkopt_lmpc_workspace *ws) {
     if (ws == NULL) return WALKOPT_BAD_INPUT;
-    if (wqp_init(&ws->qp, WALKOPT_NV, WALKOPT_NR, ws->qp_doubles, ws->qp_ints) != WQP_SOLVED)
-        return WALKOPT_BAD_INPUT;
+    if (wqp_init(&ws->qp, WALKOPT_NV, WALKOPT_NR) != WQP_SOLVED) return WALKOPT_BAD_INPUT;
     ws->n_warm = 0;
     ws->last_sample = -1;
     ws->last_landed = -1;
@@ -22,7 +21,7 @@ int walkopt_lmpc_init(walkopt_lmpc_workspace *ws) {
 /* Reference footstep j (x, y, yaw): past the end, the last two repeat (steps in place). */
 static const double *reference_step(const walkopt_lmpc_input *in, int j) {
     if (j >= in->n_reference) j = in->n_reference - 2 + (j - in->n_reference) % 2;
-    return in->reference + 3 * j;
+    return in->reference + 3 * (size_t)j;
 }
 
 /* Side (+1 left, -1 right) of footstep j, as the reference stores it (its copy past the end). */
@@ -33,7 +32,7 @@ static double side_of(const walkopt_lmpc_input *in, int j) {
 
 /* Position and yaw of footstep j: landed (j <= c) or planned. */
 static const double *footstep(const walkopt_lmpc_input *in, int j) {
-    return j < in->n_landed ? in->footsteps + 3 * j : reference_step(in, j);
+    return j < in->n_landed ? in->footsteps + 3 * (size_t)j : reference_step(in, j);
 }
 
 /* Offsets to add to the sole's edges so that the polygon around the midpoint holds two parallel
@@ -60,10 +59,20 @@ static void double_support_extension(const double v[2], double ext[WALKOPT_V]) {
     }
 }
 
-static int finite_all(const double *x, int n) {
-    int i;
+static int finite_all(const double *x, size_t n) {
+    size_t i;
     for (i = 0; i < n; ++i)
         if (!isfinite(x[i])) return 0;
+    return 1;
+}
+
+/* 1 when the parameters A depends on equal those of the sample's phase table (its G is then
+ * exactly A H^-1 A' for this tick's A, up to rounding). */
+static int phase_matches(const double *p, int phase) {
+    int i;
+    if (phase < 0) return 0;
+    for (i = 0; i < WALKOPT_N_KEY; ++i)
+        if (p[walkopt_key_index[i]] != walkopt_phase_key[(size_t)phase * WALKOPT_N_KEY + i]) return 0;
     return 1;
 }
 
@@ -165,13 +174,15 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
     const double *arg[WALKOPT_CASADI_ARG + 1];
     double *res[WALKOPT_CASADI_RES + 1];
     wqp_qp qp;
-    int status, i;
+    int status, i, phase;
     if (ws == NULL || in == NULL || out == NULL || in->footsteps == NULL || in->reference == NULL)
         return WALKOPT_BAD_INPUT;
-    if (in->sample < 0 || in->sample >= WALKOPT_TICKS || in->n_reference < 2) return WALKOPT_BAD_INPUT;
+    if (in->sample < 0 || in->sample >= WALKOPT_TICKS) return WALKOPT_BAD_INPUT;
+    if (in->n_reference < 2 || in->n_reference > WALKOPT_MAX_REFERENCE) return WALKOPT_BAD_INPUT;
     if (in->n_landed != walkopt_known[in->sample] + 1) return WALKOPT_BAD_INPUT;
     if (!finite_all(in->com_x, 3) || !finite_all(in->com_y, 3) || !finite_all(in->swing, 2) ||
-        !finite_all(in->footsteps, 3 * in->n_landed) || !finite_all(in->reference, 3 * in->n_reference))
+        !finite_all(in->footsteps, 3 * (size_t)in->n_landed) ||
+        !finite_all(in->reference, 3 * (size_t)in->n_reference))
         return WALKOPT_BAD_INPUT;
     parameters(in, ws->param);
     for (i = 0; i < WALKOPT_CASADI_ARG; ++i) arg[i] = ws->param + walkopt_param_start[i];
@@ -180,37 +191,39 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
     res[2] = ws->lba;
     res[3] = ws->uba;
     if (walkopt_qp_data(arg, res, ws->casadi_iw, ws->casadi_w, 0) != 0) return WALKOPT_BAD_INPUT;
+    phase = walkopt_phase_of[in->sample];
     qp.n = WALKOPT_NV;
     qp.m = WALKOPT_NR;
-    qp.L = walkopt_L;
-    qp.Jinit = walkopt_Jinit;
+    qp.Hinv = walkopt_Hinv;
     qp.g = ws->g;
     qp.A = ws->A;
     qp.lb = ws->lba;
     qp.ub = ws->uba;
+    qp.G = phase_matches(ws->param, phase) ? walkopt_gram + (size_t)phase * WALKOPT_NR * WALKOPT_NR : NULL;
     if (ws->last_sample != in->sample - 1) ws->n_warm = 0;
-    status = wqp_solve(&qp, &ws->qp, ws->warm, ws->n_warm, out->u);
-    out->iterations = ws->qp.iterations;
-    out->fallback = 0;
-    if (status == WQP_BAD_INPUT) return WALKOPT_BAD_INPUT;
+    status = wqp_solve(&qp, &ws->qp, ws->qp_doubles, ws->qp_ints, ws->warm, ws->n_warm, ws->u);
+    if (status == WQP_BAD_INPUT) return WALKOPT_BAD_INPUT; /* NaN from the data: out untouched */
     if (status != WQP_SOLVED) {
-        fallback(ws, in, out->u);
-        out->fallback = 1;
+        fallback(ws, in, ws->u);
     } else {
         /* next warm start: this active set, the CoP rows moved one sample earlier */
+        const int *active = wqp_active(ws->qp_ints);
         ws->n_warm = 0;
         for (i = 0; i < ws->qp.n_active; ++i) {
-            const int con = ws->qp.active[i], row = con / 2;
+            const int con = active[i], row = con / 2;
             if (row >= WALKOPT_COP_ROWS) {
                 ws->warm[ws->n_warm++] = con;
             } else if (row >= WALKOPT_ROWS_PER_SAMPLE) {
                 ws->warm[ws->n_warm++] = con - 2 * WALKOPT_ROWS_PER_SAMPLE;
             }
         }
-        for (i = 0; i < WALKOPT_NV; ++i) ws->last_u[i] = out->u[i];
+        for (i = 0; i < WALKOPT_NV; ++i) ws->last_u[i] = ws->u[i];
         ws->last_sample = in->sample;
         ws->last_landed = in->n_landed;
     }
+    for (i = 0; i < WALKOPT_NV; ++i) out->u[i] = ws->u[i];
+    out->iterations = ws->qp.iterations;
+    out->fallback = status != WQP_SOLVED;
     out->jerk[0] = out->u[0];
     out->jerk[1] = out->u[WALKOPT_N + WALKOPT_M];
     for (i = 0; i < WALKOPT_M; ++i) {

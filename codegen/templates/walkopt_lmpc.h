@@ -8,8 +8,12 @@
  *
  * The QP data of a tick come from CasADi's code generator (walkopt_qp_data.c), applied to the
  * same casadi.Function the Python MPC solves; the QP is solved by wqp (wqp.c, Goldfarb-Idnani
- * dual active set, the constant Hessian's factor precomputed at generation time, warm-started
- * from the previous tick's active set shifted by one sample). Sizes are in walkopt_tables.h.
+ * dual active set on the dual matrix G = A H^-1 A': H^-1 and, per gait phase, G precomputed at
+ * generation time; warm-started from the previous tick's active set shifted by one sample).
+ * Sizes are in walkopt_tables.h.
+ *
+ * The workspace holds no pointers: it may be copied (struct assignment, memcpy) and the copy
+ * stepped independently of the original.
  */
 #ifndef WALKOPT_LMPC_H
 #define WALKOPT_LMPC_H
@@ -24,7 +28,11 @@ extern "C" {
 #define WALKOPT_OK 0          /* solved */
 #define WALKOPT_INFEASIBLE 1  /* the QP has no solution: out holds the fallback */
 #define WALKOPT_MAX_ITER 2    /* iteration limit: out holds the fallback */
-#define WALKOPT_BAD_INPUT 3   /* a null pointer, NaN/inf, a sample outside the walk, ...: out untouched */
+#define WALKOPT_BAD_INPUT 3   /* a null pointer, NaN/inf, a sample outside the walk, ...: nothing
+                                 in out is written */
+
+/* Largest n_reference accepted (3 n_reference doubles must be addressable by an int). */
+#define WALKOPT_MAX_REFERENCE (2147483647 / 3)
 
 typedef struct {
     int sample;               /* k: time in the gait, t = k T (0 <= k < WALKOPT_TICKS) */
@@ -34,7 +42,8 @@ typedef struct {
     int n_landed;             /* c + 1; must equal the gait's count at this sample */
     double swing[2];          /* where the foot of the next footstep is now (air or ground) [m] */
     const double *reference;  /* n_reference x 3 (x, y, yaw): the reference footsteps F_0 ... */
-    int n_reference;          /* >= 2; past the end the last two repeat (steps in place) */
+    int n_reference;          /* 2 ... WALKOPT_MAX_REFERENCE; past the end the last two repeat
+                                 (steps in place) */
 } walkopt_lmpc_input;
 
 typedef struct {
@@ -47,8 +56,8 @@ typedef struct {
 
 typedef struct {
     wqp_work qp;
-    double qp_doubles[2 * WALKOPT_NV * WALKOPT_NV + 5 * WALKOPT_NV + WALKOPT_NR];
-    int qp_ints[WALKOPT_NV];
+    double qp_doubles[WQP_DOUBLES(WALKOPT_NV, WALKOPT_NR)];
+    int qp_ints[WQP_INTS(WALKOPT_NV, WALKOPT_NR)];
     double param[WALKOPT_NP];         /* the tick's parameters, in the QP data function's order */
     double g[WALKOPT_NV], A[WALKOPT_NR * WALKOPT_NV], lba[WALKOPT_NR], uba[WALKOPT_NR];
     double casadi_w[WALKOPT_CASADI_W + 1];
@@ -57,6 +66,7 @@ typedef struct {
     int n_warm;
     int last_sample, last_landed;     /* of the last solution (-1: none) */
     double last_u[WALKOPT_NV];
+    double u[WALKOPT_NV];             /* the solver's output, copied to out once checked */
 } walkopt_lmpc_workspace;
 
 /* Prepare a workspace; WALKOPT_BAD_INPUT for a null pointer. */

@@ -2,7 +2,7 @@
 
 The shared library is compiled on first use with the system C compiler (``cc``, C99, ``-O2``)
 into a cache folder keyed by the source's hash. The solver is the Goldfarb-Idnani dual active set
-of ``wqp.h``; the Cholesky factor of the (constant) Hessian is computed once per distinct H.
+of ``wqp.h``; the inverse of the (constant) Hessian is computed once per distinct H.
 """
 
 from __future__ import annotations
@@ -28,12 +28,12 @@ class _QP(ctypes.Structure):
     _fields_ = [
         ("n", ctypes.c_int),
         ("m", ctypes.c_int),
-        ("L", ctypes.POINTER(ctypes.c_double)),
-        ("Jinit", ctypes.POINTER(ctypes.c_double)),
+        ("Hinv", ctypes.POINTER(ctypes.c_double)),
         ("g", ctypes.POINTER(ctypes.c_double)),
         ("A", ctypes.POINTER(ctypes.c_double)),
         ("lb", ctypes.POINTER(ctypes.c_double)),
         ("ub", ctypes.POINTER(ctypes.c_double)),
+        ("G", ctypes.POINTER(ctypes.c_double)),
     ]
 
 
@@ -45,14 +45,6 @@ class _Work(ctypes.Structure):
         ("tol", ctypes.c_double),
         ("iterations", ctypes.c_int),
         ("n_active", ctypes.c_int),
-        ("active", ctypes.POINTER(ctypes.c_int)),
-        ("lambda_", ctypes.POINTER(ctypes.c_double)),
-        ("J", ctypes.POINTER(ctypes.c_double)),
-        ("R", ctypes.POINTER(ctypes.c_double)),
-        ("d", ctypes.POINTER(ctypes.c_double)),
-        ("z", ctypes.POINTER(ctypes.c_double)),
-        ("r", ctypes.POINTER(ctypes.c_double)),
-        ("rownorm", ctypes.POINTER(ctypes.c_double)),
     ]
 
 
@@ -94,17 +86,15 @@ class WQPSolver:
     def __init__(self, n: int, m: int) -> None:
         self.lib = ctypes.CDLL(str(build_library()))
         self.lib.wqp_solve.restype = ctypes.c_int
+        self.lib.wqp_doubles.restype = ctypes.c_size_t
+        self.lib.wqp_ints.restype = ctypes.c_size_t
         self.n, self.m = n, m
+        self._work = _Work()
+        if self.lib.wqp_init(ctypes.byref(self._work), n, m) != 0:
+            raise ConfigError("wqp sizes", (n, m), "1 <= n <= 10000 and 0 <= m <= 10000")
         self._doubles = np.zeros(self.lib.wqp_doubles(n, m))
         self._ints = np.zeros(self.lib.wqp_ints(n, m), dtype=np.intc)
-        self._work = _Work()
-        status = self.lib.wqp_init(
-            ctypes.byref(self._work), n, m, _ptr(self._doubles), _ptr(self._ints, ctypes.c_int)
-        )
-        if status != 0:
-            raise ConfigError("wqp sizes", (n, m), "n >= 1 and m >= 0")
-        self._chol_key: bytes | None = None
-        self._L = np.zeros((n, n))
+        self._h_key: bytes | None = None
         self.last_active: np.ndarray = np.zeros(0, dtype=np.intc)
         self.last_iterations = 0
 
@@ -112,20 +102,21 @@ class WQPSolver:
         start = time.perf_counter()
         H = np.ascontiguousarray(np.asarray(H, dtype=float))
         key = H.tobytes()
-        if key != self._chol_key:  # constant Hessian: factorised once
-            self._L = np.ascontiguousarray(np.linalg.cholesky(H))
-            self._J = np.ascontiguousarray(np.linalg.inv(self._L).T)
-            self._chol_key = key
+        if key != self._h_key:  # constant Hessian: inverted once
+            np.linalg.cholesky(H)  # raises unless positive definite
+            self._Hinv = np.ascontiguousarray(np.linalg.inv(H))
+            self._h_key = key
         g = np.ascontiguousarray(np.asarray(g, dtype=float).ravel())
         A = np.ascontiguousarray(np.asarray(A, dtype=float))
         lb = np.ascontiguousarray(np.asarray(lba, dtype=float).ravel())
         ub = np.ascontiguousarray(np.asarray(uba, dtype=float).ravel())
-        qp = _QP(self.n, self.m, _ptr(self._L), _ptr(self._J), _ptr(g), _ptr(A), _ptr(lb), _ptr(ub))
+        qp = _QP(self.n, self.m, _ptr(self._Hinv), _ptr(g), _ptr(A), _ptr(lb), _ptr(ub), None)
         x = np.zeros(self.n)
         w = np.ascontiguousarray(warm if warm is not None else np.zeros(0), dtype=np.intc)
         status = self.lib.wqp_solve(
-            ctypes.byref(qp), ctypes.byref(self._work), _ptr(w, ctypes.c_int), len(w), _ptr(x)
-        )
+            ctypes.byref(qp), ctypes.byref(self._work), _ptr(self._doubles),
+            _ptr(self._ints, ctypes.c_int), _ptr(w, ctypes.c_int), len(w), _ptr(x),
+        )  # fmt: skip
         q = self._work.n_active
         self.last_active = self._ints[:q].copy()
         self.last_iterations = self._work.iterations
@@ -137,14 +128,17 @@ class WQPSolver:
 HARNESS = SOURCE_DIR.parent / "harness" / "wqp_harness.c"
 
 
-def write_harness_input(path: Path, qps: list[dict]) -> tuple[int, int]:
-    """Write QPs (H, g, A, lba, uba) for ``codegen/harness/wqp_harness.c``; returns (n, m)."""
+def write_harness_input(path: Path, qps: list[dict], gram: bool = False) -> tuple[int, int]:
+    """Write QPs (H, g, A, lba, uba) for ``codegen/harness/wqp_harness.c``, with ``gram`` also
+    G = A H^-1 A' of each (as the MPC's per-phase tables give it); returns (n, m)."""
     n = int(np.asarray(qps[0]["g"]).size)
     m = int(np.asarray(qps[0]["lba"]).size)
-    chunks = [np.array([n, m, len(qps)], dtype=np.int32).tobytes()]
+    chunks = [np.array([n, m, len(qps), int(gram)], dtype=np.int32).tobytes()]
     for qp in qps:
-        L = np.linalg.cholesky(np.asarray(qp["H"], dtype=float))
-        for part in (L, np.linalg.inv(L).T, qp["g"], qp["A"], qp["lba"], qp["uba"]):
+        Hinv = np.linalg.inv(np.asarray(qp["H"], dtype=float))
+        A = np.asarray(qp["A"], dtype=float)
+        parts = [Hinv, qp["g"], A, qp["lba"], qp["uba"]] + ([A @ Hinv @ A.T] if gram else [])
+        for part in parts:
             chunks.append(np.ascontiguousarray(np.asarray(part, dtype=float)).ravel().tobytes())
     path.write_bytes(b"".join(chunks))
     return n, m
