@@ -73,21 +73,25 @@ def generate(
     t, N, m, V = mpc.timing, f.N, f.m, len(f.sole.offsets)
     shapes = ParameterSymbols.shapes(N, m, V)
 
-    # The QP data without H: g, and A transposed (so that the dense column-major output is A
-    # row-major, as wqp reads it), lba, uba.
+    # The QP data without H: g, lba, uba; and apart (needed only when no phase table serves) A's
+    # structural nonzeros, by rows: the sparse output of Aᵀ, whose column-compressed storage is
+    # A's rows (CSR, the pattern written as a table).
     inputs = [ca.SX.sym(k, *s) for k, s in shapes.items()]
     g, A, lba, uba = (f.qp(*inputs)[i] for i in (1, 2, 3, 4))
     data = ca.Function(
         "walkopt_qp_data",
         inputs,
-        [ca.densify(g), ca.densify(A.T), ca.densify(lba), ca.densify(uba)],
+        [ca.densify(g), ca.densify(lba), ca.densify(uba)],
         list(shapes),
-        ["g", "At", "lba", "uba"],
+        ["g", "lba", "uba"],
     )
+    matrix = ca.Function("walkopt_qp_matrix", inputs, [A.T], list(shapes), ["At"])
+    pattern = A.T.sparsity()
     gen = ca.CodeGenerator(
         "walkopt_qp_data.c", {"with_header": True, "casadi_int": "long long int"}
     )
     gen.add(data)
+    gen.add(matrix)
     gen.generate(str(out) + "/")
     source = out / "walkopt_qp_data.c"
     source.write_text(
@@ -107,7 +111,16 @@ def generate(
     for s in shapes.values():
         starts.append(offset)
         offset += s[0] * s[1]
-    key, key_index, phase_of, grams = _phases(mpc, list(shapes), inputs, A, Hinv)
+    key, key_index, phase_of, grams, matrices = _phases(mpc, list(shapes), inputs, A, Hinv)
+    a_start, a_col, a_val = [], [], []
+    for Ak in matrices:
+        starts_k = [len(a_col)]
+        for row in Ak:
+            nz = np.flatnonzero(row)
+            a_col.extend(nz.tolist())
+            a_val.extend(row[nz].tolist())
+            starts_k.append(len(a_col))
+        a_start.append(starts_k)
     support = np.full((t.end_sample + N + 1, 2), -1, dtype=int)
     for s in range(t.end_sample + N + 1):
         feet = t.support(s).footsteps
@@ -128,10 +141,11 @@ def generate(
         "WALKOPT_N_REFERENCE": len(ref),
         "WALKOPT_COP_ROWS": n_rows_cop,
         "WALKOPT_ROWS_PER_SAMPLE": f.sole.n_rows,
-        "WALKOPT_CASADI_ARG": data.sz_arg(),
-        "WALKOPT_CASADI_RES": data.sz_res(),
-        "WALKOPT_CASADI_IW": data.sz_iw(),
-        "WALKOPT_CASADI_W": data.sz_w(),
+        "WALKOPT_A_NNZ": pattern.nnz(),
+        "WALKOPT_CASADI_ARG": max(data.sz_arg(), matrix.sz_arg()),
+        "WALKOPT_CASADI_RES": max(data.sz_res(), matrix.sz_res()),
+        "WALKOPT_CASADI_IW": max(data.sz_iw(), matrix.sz_iw()),
+        "WALKOPT_CASADI_W": max(data.sz_w(), matrix.sz_w()),
         "WALKOPT_N_KEY": len(key_index),
         "WALKOPT_N_PHASES": len(grams),
     }
@@ -157,6 +171,15 @@ def generate(
         _array("walkopt_phase_key", np.array(key) if len(key) else np.zeros(1)),
         _array("walkopt_phase_of", np.array(phase_of), "int"),
         _array("walkopt_gram", np.array(grams) if grams else np.zeros(1)),
+        "/* per phase, A's nonzeros by row (CSR: walkopt_A_start[phase][row] into the col/val",
+        " * arrays), and the nonzero column range of each row of H^-1 */",
+        _array("walkopt_A_start", np.array(a_start) if grams else np.zeros((1, 1)), "int", rows=True),
+        _array("walkopt_A_col", np.array(a_col or [0]), "int"),
+        _array("walkopt_A_val", np.array(a_val or [0.0])),
+        _array("walkopt_Hinv_range", _ranges(Hinv), "int"),
+        "/* the structural nonzeros of A by row (CSR), as walkopt_qp_matrix writes them */",
+        _array("walkopt_A_struct_start", np.array(pattern.colind()), "int"),
+        _array("walkopt_A_struct_col", np.array(pattern.row() or [0]), "int"),
         _array("walkopt_sole_normals", f.sole.normals),
         _array("walkopt_sole_offsets", f.sole.offsets),
         "/* footsteps supporting sample s (the second is -1 in single support) */",
@@ -180,18 +203,19 @@ def generate(
 
 def _phases(
     mpc: WalkingMPC, names: list[str], inputs: list, A: ca.SX, Hinv: np.ndarray
-) -> tuple[list[float], list[int], list[int], list[np.ndarray]]:
+) -> tuple[list[float], list[int], list[int], list[np.ndarray], list[np.ndarray]]:
     """The constraint matrix A depends on a few parameters only (support weights, yaws, sides):
     their indices in the parameter vector, and for each sample of the walk with the
-    configuration's reference footsteps their values (the phase's key) and G = A H⁻¹ Aᵀ, one per
-    distinct key. The C code uses a phase's G only when the tick's key equals it exactly."""
+    configuration's reference footsteps their values (the phase's key), A and G = A H⁻¹ Aᵀ, one
+    per distinct key. The C code uses a phase's A and G only when the tick's key equals it
+    exactly (A is then the tick's matrix, as CasADi evaluates it)."""
     f, t = mpc.formulation, mpc.timing
     p = ca.vertcat(*(ca.vec(s) for s in inputs))
     key_index = sorted(set(ca.jacobian(ca.vec(A), p).sparsity().get_col()))
     matrix = ca.Function("A", inputs, [A])
     ref = mpc.reference
     keys: dict[bytes, int] = {}
-    key, phase_of, grams = [], [], []
+    key, phase_of, grams, matrices = [], [], [], []
     com, _ = mpc.initial_state()
     for k in range(t.end_sample):
         c = t.known(k)
@@ -204,8 +228,18 @@ def _phases(
             Ak = np.array(matrix(*(values[n] for n in names)))
             G = Ak @ Hinv @ Ak.T
             grams.append((G + G.T) / 2)
+            matrices.append(Ak)
             key.extend(kv.tolist())
         phase_of.append(keys[kv.tobytes()])
     if sum(g.size for g in grams) > MAX_GRAM_DOUBLES:
-        return [], key_index, [-1] * t.end_sample, []
-    return key, key_index, phase_of, grams
+        return [], key_index, [-1] * t.end_sample, [], []
+    return key, key_index, phase_of, grams, matrices
+
+
+def _ranges(M: np.ndarray) -> np.ndarray:
+    """(n, 2): the columns lo .. hi - 1 outside which row j of M is zero."""
+    out = np.zeros((len(M), 2), dtype=int)
+    for j, row in enumerate(M):
+        nz = np.flatnonzero(row)
+        out[j] = (nz[0], nz[-1] + 1) if len(nz) else (0, 0)
+    return out

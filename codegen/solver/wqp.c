@@ -79,9 +79,36 @@ static double dot(const double *a, const double *b, int n) {
 }
 
 /* y += alpha x */
-static void axpy(double *y, double alpha, const double *x, int n) {
-    int i;
-    for (i = 0; i < n; ++i) y[i] += alpha * x[i];
+static void axpy(double *restrict y, double alpha, const double *restrict x, int n) {
+    int i = 0;
+    for (; i + 4 <= n; i += 4) {
+        y[i] += alpha * x[i];
+        y[i + 1] += alpha * x[i + 1];
+        y[i + 2] += alpha * x[i + 2];
+        y[i + 3] += alpha * x[i + 3];
+    }
+    for (; i < n; ++i) y[i] += alpha * x[i];
+}
+
+/* a_row' v */
+static double row_dot(const wqp_qp *qp, int row, const double *v) {
+    if (qp->A_start != NULL) {
+        double s = 0.0;
+        int k;
+        for (k = qp->A_start[row]; k < qp->A_start[row + 1]; ++k) s += qp->A_val[k] * v[qp->A_col[k]];
+        return s;
+    }
+    return dot(qp->A + (size_t)row * (size_t)qp->n, v, qp->n);
+}
+
+/* y += alpha a_row */
+static void row_axpy(const wqp_qp *qp, int row, double alpha, double *y) {
+    if (qp->A_start != NULL) {
+        int k;
+        for (k = qp->A_start[row]; k < qp->A_start[row + 1]; ++k) y[qp->A_col[k]] += alpha * qp->A_val[k];
+    } else {
+        axpy(y, alpha, qp->A + (size_t)row * (size_t)qp->n, qp->n);
+    }
 }
 
 static double *col(const ctx *c, int slot) { return c->W + (size_t)slot * (size_t)c->m; }
@@ -92,13 +119,15 @@ static double bound_of(const wqp_qp *qp, int con) {
     return (con & 1) ? -qp->ub[con >> 1] : qp->lb[con >> 1];
 }
 
-/* y = H^-1 b (H^-1 symmetric: y = sum_j b_j H^-1(j, :), contiguous rows). */
+/* y = H^-1 b (H^-1 symmetric: y = sum_j b_j H^-1(j, :), contiguous rows, their nonzero range). */
 static void hinv_times(const ctx *c, const double *b, double *y) {
-    const int n = c->n;
+    const int n = c->n, *range = c->qp->Hinv_range;
     int i, j;
     for (i = 0; i < n; ++i) y[i] = 0.0;
-    for (j = 0; j < n; ++j)
-        if (b[j] != 0.0) axpy(y, b[j], c->qp->Hinv + (size_t)j * (size_t)n, n);
+    for (j = 0; j < n; ++j) {
+        const int lo = range ? range[2 * j] : 0, hi = range ? range[2 * j + 1] : n;
+        if (b[j] != 0.0) axpy(y + lo, b[j], c->qp->Hinv + (size_t)j * (size_t)n + lo, hi - lo);
+    }
 }
 
 /* Slot s := sign G(:, row) of constraint con, from the table or as A (H^-1 a_row). */
@@ -112,8 +141,10 @@ static void fill_column(const ctx *c, int con, int s) {
         const double *gr = qp->G + (size_t)row * (size_t)m;
         for (i = 0; i < m; ++i) out[i] = sg * gr[i];
     } else {
-        hinv_times(c, qp->A + (size_t)row * (size_t)n, c->h);
-        for (i = 0; i < m; ++i) out[i] = sg * dot(qp->A + (size_t)i * (size_t)n, c->h, n);
+        for (i = 0; i < n; ++i) c->v[i] = 0.0;
+        row_axpy(qp, row, 1.0, c->v);
+        hinv_times(c, c->v, c->h);
+        for (i = 0; i < m; ++i) out[i] = sg * row_dot(qp, i, c->h);
     }
 }
 
@@ -279,8 +310,7 @@ static void primal(ctx *c, double *x, int refine) {
         }
     }
     for (i = 0; i < n; ++i) c->v[i] = 0.0;
-    for (j = 0; j < q; ++j)
-        axpy(c->v, sign_of(c->active[j]) * lam[j], c->qp->A + (size_t)(c->active[j] >> 1) * (size_t)n, n);
+    for (j = 0; j < q; ++j) row_axpy(c->qp, c->active[j] >> 1, sign_of(c->active[j]) * lam[j], c->v);
     hinv_times(c, c->v, x);
     for (i = 0; i < n; ++i) x[i] += c->xu[i];
 }
@@ -291,10 +321,27 @@ int wqp_solve(const wqp_qp *qp, wqp_work *w, double *doubles, int *ints, const i
     int n, m, i, next_warm = 0, status = WQP_SOLVED;
     if (qp == NULL || w == NULL || doubles == NULL || ints == NULL || x == NULL) return WQP_BAD_INPUT;
     if (qp->n != w->n || qp->m != w->m || wqp_doubles(qp->n, qp->m) == 0) return WQP_BAD_INPUT;
-    if (qp->Hinv == NULL || qp->g == NULL || (qp->m > 0 && (qp->A == NULL || qp->lb == NULL || qp->ub == NULL)))
+    if (qp->Hinv == NULL || qp->g == NULL || (qp->m > 0 && (qp->lb == NULL || qp->ub == NULL)))
         return WQP_BAD_INPUT;
     n = qp->n;
     m = qp->m;
+    if (qp->A_start != NULL) {
+        if (qp->A_col == NULL || qp->A_val == NULL || qp->A_start[0] < 0) return WQP_BAD_INPUT;
+        for (i = 0; i < m; ++i) {
+            int k;
+            if (qp->A_start[i + 1] < qp->A_start[i]) return WQP_BAD_INPUT;
+            for (k = qp->A_start[i]; k < qp->A_start[i + 1]; ++k)
+                if (qp->A_col[k] < 0 || qp->A_col[k] >= n) return WQP_BAD_INPUT;
+        }
+    } else if (m > 0 && qp->A == NULL) {
+        return WQP_BAD_INPUT;
+    }
+    if (qp->Hinv_range != NULL) {
+        for (i = 0; i < n; ++i)
+            if (qp->Hinv_range[2 * i] < 0 || qp->Hinv_range[2 * i] > qp->Hinv_range[2 * i + 1] ||
+                qp->Hinv_range[2 * i + 1] > n)
+                return WQP_BAD_INPUT;
+    }
     for (i = 0; i < n; ++i) {
         const double hii = qp->Hinv[(size_t)i * (size_t)n + (size_t)i];
         if (!(hii > 0.0) || !isfinite(hii) || !isfinite(qp->g[i])) return WQP_BAD_INPUT;
@@ -316,6 +363,10 @@ int wqp_solve(const wqp_qp *qp, wqp_work *w, double *doubles, int *ints, const i
         c.inW[i] = 0;
         if (qp->G != NULL) {
             s = qp->G[(size_t)i * (size_t)m + (size_t)i];
+        } else if (qp->A_start != NULL) {
+            int k;
+            s = 0.0;
+            for (k = qp->A_start[i]; k < qp->A_start[i + 1]; ++k) s += qp->A_val[k] * qp->A_val[k];
         } else {
             const double *a = qp->A + (size_t)i * (size_t)n;
             s = dot(a, a, n);
@@ -325,7 +376,7 @@ int wqp_solve(const wqp_qp *qp, wqp_work *w, double *doubles, int *ints, const i
     /* xu = -H^-1 g, s0 = A xu */
     hinv_times(&c, qp->g, c.xu);
     for (i = 0; i < n; ++i) c.xu[i] = -c.xu[i];
-    for (i = 0; i < m; ++i) c.s0[i] = dot(qp->A + (size_t)i * (size_t)n, c.xu, n);
+    for (i = 0; i < m; ++i) c.s0[i] = row_dot(qp, i, c.xu);
     for (i = 0; i < m && status == WQP_SOLVED; ++i) { /* equality rows first, never dropped */
         if (qp->lb[i] == qp->ub[i]) {
             int s = add(&c, 2 * i, 1);

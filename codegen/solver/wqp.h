@@ -54,6 +54,13 @@ typedef struct {
     const double *lb;
     const double *ub;   /* m each; +-INFINITY allowed; lb == ub: an equality row */
     const double *G;    /* m*m row-major A H^-1 A' (for this A), or NULL: computed as needed */
+    /* Optional structure, NULL for dense. A by rows (CSR): row i's nonzeros are entries
+     * A_start[i] .. A_start[i + 1] - 1 of A_col (columns) and A_val; when given, A is not read
+     * (it may be NULL). */
+    const int *A_start, *A_col;
+    const double *A_val;
+    /* Hinv_range (2n): row j of H^-1 is zero outside columns Hinv_range[2j] .. Hinv_range[2j+1]-1. */
+    const int *Hinv_range;
 } wqp_qp;
 
 typedef struct {

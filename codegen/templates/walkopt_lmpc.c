@@ -187,19 +187,31 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
     parameters(in, ws->param);
     for (i = 0; i < WALKOPT_CASADI_ARG; ++i) arg[i] = ws->param + walkopt_param_start[i];
     res[0] = ws->g;
-    res[1] = ws->A;
-    res[2] = ws->lba;
-    res[3] = ws->uba;
+    res[1] = ws->lba;
+    res[2] = ws->uba;
     if (walkopt_qp_data(arg, res, ws->casadi_iw, ws->casadi_w, 0) != 0) return WALKOPT_BAD_INPUT;
     phase = walkopt_phase_of[in->sample];
     qp.n = WALKOPT_NV;
     qp.m = WALKOPT_NR;
     qp.Hinv = walkopt_Hinv;
+    qp.Hinv_range = walkopt_Hinv_range;
     qp.g = ws->g;
-    qp.A = ws->A;
+    qp.A = NULL;
     qp.lb = ws->lba;
     qp.ub = ws->uba;
-    qp.G = phase_matches(ws->param, phase) ? walkopt_gram + (size_t)phase * WALKOPT_NR * WALKOPT_NR : NULL;
+    if (phase_matches(ws->param, phase)) { /* this tick's A is the phase's: its tables serve */
+        qp.G = walkopt_gram + (size_t)phase * WALKOPT_NR * WALKOPT_NR;
+        qp.A_start = walkopt_A_start[phase];
+        qp.A_col = walkopt_A_col;
+        qp.A_val = walkopt_A_val;
+    } else { /* A from CasADi (structural nonzeros), the columns of G formed as needed */
+        res[0] = ws->A;
+        if (walkopt_qp_matrix(arg, res, ws->casadi_iw, ws->casadi_w, 0) != 0) return WALKOPT_BAD_INPUT;
+        qp.G = NULL;
+        qp.A_start = walkopt_A_struct_start;
+        qp.A_col = walkopt_A_struct_col;
+        qp.A_val = ws->A;
+    }
     if (ws->last_sample != in->sample - 1) ws->n_warm = 0;
     status = wqp_solve(&qp, &ws->qp, ws->qp_doubles, ws->qp_ints, ws->warm, ws->n_warm, ws->u);
     if (status == WQP_BAD_INPUT) return WALKOPT_BAD_INPUT; /* NaN from the data: out untouched */

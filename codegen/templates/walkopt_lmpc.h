@@ -59,7 +59,8 @@ typedef struct {
     double qp_doubles[WQP_DOUBLES(WALKOPT_NV, WALKOPT_NR)];
     int qp_ints[WQP_INTS(WALKOPT_NV, WALKOPT_NR)];
     double param[WALKOPT_NP];         /* the tick's parameters, in the QP data function's order */
-    double g[WALKOPT_NV], A[WALKOPT_NR * WALKOPT_NV], lba[WALKOPT_NR], uba[WALKOPT_NR];
+    double g[WALKOPT_NV], lba[WALKOPT_NR], uba[WALKOPT_NR];
+    double A[WALKOPT_A_NNZ + 1];      /* A's structural nonzeros (when no phase table serves) */
     double casadi_w[WALKOPT_CASADI_W + 1];
     long long casadi_iw[WALKOPT_CASADI_IW + 1];
     int warm[WALKOPT_NV];

@@ -34,6 +34,10 @@ class _QP(ctypes.Structure):
         ("lb", ctypes.POINTER(ctypes.c_double)),
         ("ub", ctypes.POINTER(ctypes.c_double)),
         ("G", ctypes.POINTER(ctypes.c_double)),
+        ("A_start", ctypes.POINTER(ctypes.c_int)),
+        ("A_col", ctypes.POINTER(ctypes.c_int)),
+        ("A_val", ctypes.POINTER(ctypes.c_double)),
+        ("Hinv_range", ctypes.POINTER(ctypes.c_int)),
     ]
 
 
