@@ -1,6 +1,7 @@
 """The generated C MPC: strict C99 build, CMake build, sanitizers, closed loop equal to the CasADi
 path, input checks and status codes, and a property test against qpOASES."""
 
+import ctypes
 import functools
 import os
 import subprocess
@@ -115,6 +116,109 @@ def test_bad_inputs_are_status_codes():
     assert mpc.step(k, state, wrong)[0] == 3  # landed feet inconsistent with the gait
     assert mpc.lib.walkopt_lmpc_step(None, None, None) == 3  # null pointers
     assert mpc.lib.walkopt_lmpc_init(None) == 3
+
+
+def test_bad_input_writes_nothing_to_out():
+    """WALKOPT_BAD_INPUT leaves every byte of out as it was; sizes that would overflow an int
+    (3 n_reference with n_reference = 2^30) are refused, not read."""
+    mpc, state, feet, k = _tick_input()
+    landed = np.ascontiguousarray(np.column_stack([feet.positions, feet.theta]))
+    dp = ctypes.POINTER(ctypes.c_double)
+
+    def call(x=tuple(state.x), n_reference=len(mpc._reference)):
+        inp = mpc._Input(k, (ctypes.c_double * 3)(*x), (ctypes.c_double * 3)(*state.y),
+                         landed.ctypes.data_as(dp), len(landed),
+                         (ctypes.c_double * 2)(*feet.swing_position),
+                         mpc._reference.ctypes.data_as(dp), n_reference)  # fmt: skip
+        out = mpc._Output()
+        ctypes.memset(ctypes.byref(out), 0x5A, ctypes.sizeof(out))
+        before = bytes(out)
+        status = mpc.lib.walkopt_lmpc_step(mpc._ws, ctypes.byref(inp), ctypes.byref(out))
+        return status, bytes(out) == before
+
+    assert call() == (0, False)
+    assert call(x=(np.nan, 0.0, 0.0)) == (3, True)
+    assert call(n_reference=2**30) == (3, True)
+    assert call(n_reference=1) == (3, True)
+    assert call() == (0, False)
+
+
+COPY_TEST = r"""
+#include <string.h>
+#include "walkopt_lmpc.h"
+/* The closed loop of main.c, stepped by `ref`, and by `ws` until tick 40, where ws is copied by
+ * struct assignment and overwritten with garbage: the copy must go on exactly as ref. */
+static walkopt_lmpc_workspace ref, ws, copy;
+int main(void) {
+    walkopt_lmpc_input in;
+    walkopt_lmpc_output a, b;
+    double feet[WALKOPT_N_FOOTSTEPS][3], x[3] = {0, 0, 0}, y[3] = {0, 0, 0};
+    const double T = WALKOPT_T;
+    int k, i, landed = 2;
+    walkopt_lmpc_workspace *mine = &ws;
+    if (walkopt_lmpc_init(&ref) != WALKOPT_OK || walkopt_lmpc_init(&ws) != WALKOPT_OK) return 1;
+    memcpy(feet, walkopt_reference, sizeof feet);
+    x[0] = (feet[0][0] + feet[1][0]) / 2;
+    y[0] = (feet[0][1] + feet[1][1]) / 2;
+    for (k = 0; k < WALKOPT_TICKS; ++k) {
+        in.sample = k;
+        memcpy(in.com_x, x, sizeof x);
+        memcpy(in.com_y, y, sizeof y);
+        in.footsteps = &feet[0][0];
+        in.n_landed = landed;
+        in.swing[0] = feet[landed - 2][0];
+        in.swing[1] = feet[landed - 2][1];
+        in.reference = &walkopt_reference[0][0];
+        in.n_reference = WALKOPT_N_REFERENCE;
+        if (k == 40) {
+            copy = ws;
+            memset(&ws, 0x5A, sizeof ws);
+            mine = &copy;
+        }
+        if (walkopt_lmpc_step(&ref, &in, &a) != WALKOPT_OK) return 2;
+        if (walkopt_lmpc_step(mine, &in, &b) != WALKOPT_OK) return 3;
+        if (memcmp(a.u, b.u, sizeof a.u) != 0 || a.iterations != b.iterations) return 4;
+        for (i = 0; i < 3; ++i) { /* a crude integration: the test is about the workspaces */
+            x[i] += T * (i < 2 ? x[i + 1] : a.jerk[0]);
+            y[i] += T * (i < 2 ? y[i + 1] : a.jerk[1]);
+        }
+        if (landed < WALKOPT_N_FOOTSTEPS && k + 1 == walkopt_touchdown[landed]) {
+            feet[landed][0] = a.footsteps[0][0];
+            feet[landed][1] = a.footsteps[0][1];
+            ++landed;
+        }
+    }
+    return 0;
+}
+"""
+
+
+def test_workspace_copy_is_independent(generated, tmp_path):
+    """No pointers into itself: a workspace copied by struct assignment works on its own (ASan,
+    UBSan)."""
+    src = tmp_path / "copy.c"
+    src.write_text(COPY_TEST)
+    exe = tmp_path / "copy"
+    flags = [*STRICT.split(), "-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all"]
+    srcs = [str(generated / f) for f in ("walkopt_lmpc.c", "walkopt_qp_data.c", "wqp.c")]
+    r = subprocess.run(["cc", *flags, f"-I{generated}", "-o", str(exe), str(src), *srcs, "-lm"],
+                       capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    r = subprocess.run([str(exe)], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, (r.returncode, r.stderr[-2000:])
+    assert "runtime error" not in r.stderr
+
+
+def test_yaw_outside_the_tables_is_solved_exactly():
+    """A yaw that no phase table was prepared for: A from CasADi, G formed as needed; the same
+    plan as the Python MPC."""
+    mpc, state, feet, k = _tick_input(30)
+    py = WalkingMPC(Params())
+    turned = FeetState(feet.positions, feet.theta + 0.1, feet.swing_position)
+    mpc.reset()
+    status, u, _ = mpc.step(k, state, turned)
+    assert status == 0
+    assert np.abs(u - py.solve(k, state, turned).decision).max() < 1e-8
 
 
 def test_infeasible_is_reported_with_a_defined_command():

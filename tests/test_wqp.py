@@ -54,13 +54,45 @@ def test_statuses(qps):
     assert two.solve(q["H"], q["g"], A, lo, up).status == "infeasible"
 
 
+def test_equality_rows(qps):
+    """lb == ub rows: the same solution as qpOASES; a contradictory pair is infeasible, a
+    repeated one redundant."""
+    data, mpc = qps
+    f = mpc.formulation
+    ref = QPSolver("qpoases", f.qp.sparsity_out("H"), f.qp.sparsity_out("A"))
+    for k in (5, 30, 60):
+        q = data[k]
+        lb, ub = q["lba"].ravel().copy(), q["uba"].ravel().copy()
+        x0 = ref.solve(q["H"], q["g"], q["A"], lb, ub).x
+        ax = q["A"] @ x0
+        for row in (0, 5, len(lb) - 1):  # pin rows at a value inside their range
+            lo, hi = max(lb[row], ax[row] - 0.01), min(ub[row], ax[row] + 0.01)
+            lb[row] = ub[row] = (lo + hi) / 2 if np.isfinite(lo + hi) else ax[row] + 0.001
+        args = (q["H"], q["g"], q["A"], lb, ub)
+        ours = WQPSolver(f.n_variables, len(lb))
+        a, b = ref.solve(*args), ours.solve(*args)
+        assert b.success, b.status
+        assert np.abs(a.x - b.x).max() < 1e-9
+        assert np.abs(q["A"][[0, 5, len(lb) - 1]] @ b.x - lb[[0, 5, len(lb) - 1]]).max() < 1e-9
+    q = data[30]
+    A = np.vstack([q["A"], q["A"][:1]])
+    v = float(q["A"][0] @ ref.solve(q["H"], q["g"], q["A"], q["lba"], q["uba"]).x)
+    two = WQPSolver(A.shape[1], A.shape[0])
+    for second, status in ((v, "solved"), (v + 1.0, "infeasible")):
+        lo = np.append(q["lba"].ravel(), second)
+        up = np.append(q["uba"].ravel(), second)
+        lo[0] = up[0] = v
+        assert two.solve(q["H"], q["g"], A, lo, up).status == status
+
+
 @pytest.mark.parametrize(
     "flags", [("-O2",), ("-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all")]
 )
-def test_harness_strict_and_sanitized(qps, tmp_path, flags):
+@pytest.mark.parametrize("gram", [False, True])
+def test_harness_strict_and_sanitized(qps, tmp_path, flags, gram):
     data, mpc = qps
     exe = build_harness(tmp_path / "harness", flags)
-    n, m = write_harness_input(tmp_path / "in.bin", data)
+    n, m = write_harness_input(tmp_path / "in.bin", data, gram)
     r = subprocess.run([str(exe), str(tmp_path / "in.bin"), str(tmp_path / "out.bin"), "1", "2", "30"],
                        capture_output=True, text=True, timeout=600)  # fmt: skip
     assert r.returncode == 0, r.stderr[-2000:]
