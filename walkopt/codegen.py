@@ -3,10 +3,10 @@ only a C99 compiler and libm.
 
 - ``walkopt_qp_data.c/.h``: CasADi's code generator applied to the *same* ``casadi.Function`` the
   Python MPC evaluates (:attr:`walkopt.formulation.Formulation.qp`), user constraint sets included;
-  its Hessian output is left out because it is constant: H⁻¹ is computed here, once, and written
-  as a table.
+  its Hessian output is left out because it is constant: J = L⁻ᵀ of its Cholesky factor L is
+  computed here, once, and written as a table.
 - ``walkopt_tables.h``: sizes, the gait's support schedule (which footsteps support each sample,
-  lift-off and touchdown samples), the sole, H⁻¹, the reference footsteps of the configuration
+  lift-off and touchdown samples), the sole, J, the reference footsteps of the configuration
   (used by ``main.c``), and per gait phase the dual matrix G = A H⁻¹ Aᵀ of the solver (below).
 - ``walkopt_lmpc.c/.h``, ``wqp.c/.h``, ``main.c``, ``Makefile``, ``CMakeLists.txt``: copied from
   ``codegen/templates`` and ``codegen/solver``. Generated files are never edited by hand.
@@ -100,18 +100,15 @@ def generate(
         + source.read_text()
     )
 
-    # Constant Hessian: invert once.
-    com, feet0 = mpc.initial_state()
-    values = mpc.schedule.parameters(0, com, feet0)
+    # Constant Hessian: factorise once.
+    values = mpc.schedule.parameters(0, *mpc.initial_state())
     H = np.array(f.qp(**values)["H"])
-    np.linalg.cholesky(H)  # raises unless positive definite
-    Hinv = np.linalg.inv(H)
-    Hinv = (Hinv + Hinv.T) / 2
+    J = np.linalg.inv(np.linalg.cholesky(H)).T
     starts, offset = [], 0
     for s in shapes.values():
         starts.append(offset)
         offset += s[0] * s[1]
-    key, key_index, phase_of, grams, matrices = _phases(mpc, list(shapes), inputs, A, Hinv)
+    key, key_index, phase_of, grams, matrices = _phases(mpc, list(shapes), inputs, A, J)
     a_start, a_col, a_val = [], [], []
     for Ak in matrices:
         starts_k = [len(a_col)]
@@ -163,7 +160,9 @@ def generate(
         *(f"#define {k} {v!r}" for k, v in floats.items()),
         *(f"#define WALKOPT_P_{k.upper()} {s}" for k, s in zip(shapes, starts, strict=True)),
         _array("walkopt_param_start", np.array(starts), "int"),
-        _array("walkopt_Hinv", Hinv),
+        "/* J = L^-T (H = L L', upper triangular) and the end of each of its rows' nonzeros */",
+        _array("walkopt_J", J),
+        _array("walkopt_J_end", np.array([np.flatnonzero(row)[-1] + 1 for row in J]), "int"),
         "/* per gait phase: the parameter entries A depends on (indices into the parameter vector),",
         " * their values when the phase's G = A H^-1 A' was computed, the phase of each sample (-1:",
         " * none) and G (row-major) */",
@@ -172,11 +171,10 @@ def generate(
         _array("walkopt_phase_of", np.array(phase_of), "int"),
         _array("walkopt_gram", np.array(grams) if grams else np.zeros(1)),
         "/* per phase, A's nonzeros by row (CSR: walkopt_A_start[phase][row] into the col/val",
-        " * arrays), and the nonzero column range of each row of H^-1 */",
+        " * arrays) */",
         _array("walkopt_A_start", np.array(a_start) if grams else np.zeros((1, 1)), "int", rows=True),
         _array("walkopt_A_col", np.array(a_col or [0]), "int"),
         _array("walkopt_A_val", np.array(a_val or [0.0])),
-        _array("walkopt_Hinv_range", _ranges(Hinv), "int"),
         "/* the structural nonzeros of A by row (CSR), as walkopt_qp_matrix writes them */",
         _array("walkopt_A_struct_start", np.array(pattern.colind()), "int"),
         _array("walkopt_A_struct_col", np.array(pattern.row() or [0]), "int"),
@@ -202,7 +200,7 @@ def generate(
 
 
 def _phases(
-    mpc: WalkingMPC, names: list[str], inputs: list, A: ca.SX, Hinv: np.ndarray
+    mpc: WalkingMPC, names: list[str], inputs: list, A: ca.SX, J: np.ndarray
 ) -> tuple[list[float], list[int], list[int], list[np.ndarray], list[np.ndarray]]:
     """The constraint matrix A depends on a few parameters only (support weights, yaws, sides):
     their indices in the parameter vector, and for each sample of the walk with the
@@ -226,7 +224,8 @@ def _phases(
         if kv.tobytes() not in keys:
             keys[kv.tobytes()] = len(grams)
             Ak = np.array(matrix(*(values[n] for n in names)))
-            G = Ak @ Hinv @ Ak.T
+            M = Ak @ J  # A L⁻ᵀ: G = M Mᵀ = A H⁻¹ Aᵀ
+            G = M @ M.T
             grams.append((G + G.T) / 2)
             matrices.append(Ak)
             key.extend(kv.tolist())
@@ -234,12 +233,3 @@ def _phases(
     if sum(g.size for g in grams) > MAX_GRAM_DOUBLES:
         return [], key_index, [-1] * t.end_sample, [], []
     return key, key_index, phase_of, grams, matrices
-
-
-def _ranges(M: np.ndarray) -> np.ndarray:
-    """(n, 2): the columns lo .. hi - 1 outside which row j of M is zero."""
-    out = np.zeros((len(M), 2), dtype=int)
-    for j, row in enumerate(M):
-        nz = np.flatnonzero(row)
-        out[j] = (nz[0], nz[-1] + 1) if len(nz) else (0, 0)
-    return out

@@ -5,7 +5,7 @@
  * median and 99th-percentile time per solve.
  *
  * usage: wqp_harness IN OUT REPEATS SHIFT SHIFTED_ROWS
- * IN:  int32 n, m, K, has_G; then K times: H^-1 (n*n), g (n), A (m*n), lb (m), ub (m), and
+ * IN:  int32 n, m, K, has_G; then K times: J = L^-T (n*n, H = L L'), g (n), A (m*n), lb (m), ub (m), and
  *      with has_G G = A H^-1 A' (m*m), as float64
  * OUT: K times: int32 status, int32 iterations, float64 x (n)
  */
@@ -57,15 +57,15 @@ int main(int argc, char **argv) {
         int status = 0;
         qp.n = n;
         qp.m = m;
-        qp.Hinv = d;
-        qp.g = qp.Hinv + (size_t)n * (size_t)n;
+        qp.J = d;
+        qp.g = qp.J + (size_t)n * (size_t)n;
         qp.A = qp.g + n;
         qp.lb = qp.A + (size_t)m * (size_t)n;
         qp.ub = qp.lb + m;
         qp.G = has_G ? qp.ub + m : NULL;
         qp.A_start = qp.A_col = NULL;
         qp.A_val = NULL;
-        qp.Hinv_range = NULL;
+        qp.J_end = NULL;
         for (rep = 0; rep < repeats; ++rep) {
             double t0 = now();
             status = wqp_solve(&qp, &w, wd, wi, warm, n_warm, x);

@@ -119,15 +119,15 @@ static double bound_of(const wqp_qp *qp, int con) {
     return (con & 1) ? -qp->ub[con >> 1] : qp->lb[con >> 1];
 }
 
-/* y = H^-1 b (H^-1 symmetric: y = sum_j b_j H^-1(j, :), contiguous rows, their nonzero range). */
-static void hinv_times(const ctx *c, const double *b, double *y) {
-    const int n = c->n, *range = c->qp->Hinv_range;
-    int i, j;
-    for (i = 0; i < n; ++i) y[i] = 0.0;
-    for (j = 0; j < n; ++j) {
-        const int lo = range ? range[2 * j] : 0, hi = range ? range[2 * j + 1] : n;
-        if (b[j] != 0.0) axpy(y + lo, b[j], c->qp->Hinv + (size_t)j * (size_t)n + lo, hi - lo);
-    }
+/* y = H^-1 b = J (J' b), by contiguous rows of J up to their end (t: scratch, not b or y). */
+static void hinv_times(const ctx *c, const double *b, double *t, double *y) {
+    const int n = c->n, *end = c->qp->J_end;
+    const double *J = c->qp->J;
+    int i;
+    for (i = 0; i < n; ++i) t[i] = 0.0;
+    for (i = 0; i < n; ++i) /* t = J' b = sum_i b_i J(i, :) */
+        if (b[i] != 0.0) axpy(t + i, b[i], J + (size_t)i * (size_t)n + i, (end ? end[i] : n) - i);
+    for (i = 0; i < n; ++i) y[i] = dot(J + (size_t)i * (size_t)n + i, t + i, (end ? end[i] : n) - i);
 }
 
 /* Slot s := sign G(:, row) of constraint con, from the table or as A (H^-1 a_row). */
@@ -141,10 +141,26 @@ static void fill_column(const ctx *c, int con, int s) {
         const double *gr = qp->G + (size_t)row * (size_t)m;
         for (i = 0; i < m; ++i) out[i] = sg * gr[i];
     } else {
+        int lo = n, hi = 0;
         for (i = 0; i < n; ++i) c->v[i] = 0.0;
         row_axpy(qp, row, 1.0, c->v);
-        hinv_times(c, c->v, c->h);
-        for (i = 0; i < m; ++i) out[i] = sg * row_dot(qp, i, c->h);
+        hinv_times(c, c->v, c->r, c->h);
+        for (i = 0; i < n; ++i) /* h = 0 outside columns lo .. hi-1 */
+            if (c->h[i] != 0.0) {
+                if (i < lo) lo = i;
+                hi = i + 1;
+            }
+        for (i = 0; i < m; ++i) {
+            /* CSR rows with sorted columns: a row whose columns miss lo .. hi-1 gives 0 */
+            if (qp->A_start != NULL) {
+                const int a = qp->A_start[i], b = qp->A_start[i + 1];
+                if (a == b || qp->A_col[b - 1] < lo || qp->A_col[a] >= hi) {
+                    out[i] = 0.0;
+                    continue;
+                }
+            }
+            out[i] = sg * row_dot(qp, i, c->h);
+        }
     }
 }
 
@@ -311,7 +327,7 @@ static void primal(ctx *c, double *x, int refine) {
     }
     for (i = 0; i < n; ++i) c->v[i] = 0.0;
     for (j = 0; j < q; ++j) row_axpy(c->qp, c->active[j] >> 1, sign_of(c->active[j]) * lam[j], c->v);
-    hinv_times(c, c->v, x);
+    hinv_times(c, c->v, c->h, x);
     for (i = 0; i < n; ++i) x[i] += c->xu[i];
 }
 
@@ -321,7 +337,7 @@ int wqp_solve(const wqp_qp *qp, wqp_work *w, double *doubles, int *ints, const i
     int n, m, i, next_warm = 0, status = WQP_SOLVED;
     if (qp == NULL || w == NULL || doubles == NULL || ints == NULL || x == NULL) return WQP_BAD_INPUT;
     if (qp->n != w->n || qp->m != w->m || wqp_doubles(qp->n, qp->m) == 0) return WQP_BAD_INPUT;
-    if (qp->Hinv == NULL || qp->g == NULL || (qp->m > 0 && (qp->lb == NULL || qp->ub == NULL)))
+    if (qp->J == NULL || qp->g == NULL || (qp->m > 0 && (qp->lb == NULL || qp->ub == NULL)))
         return WQP_BAD_INPUT;
     n = qp->n;
     m = qp->m;
@@ -331,20 +347,19 @@ int wqp_solve(const wqp_qp *qp, wqp_work *w, double *doubles, int *ints, const i
             int k;
             if (qp->A_start[i + 1] < qp->A_start[i]) return WQP_BAD_INPUT;
             for (k = qp->A_start[i]; k < qp->A_start[i + 1]; ++k)
-                if (qp->A_col[k] < 0 || qp->A_col[k] >= n) return WQP_BAD_INPUT;
+                if (qp->A_col[k] < (k > qp->A_start[i] ? qp->A_col[k - 1] + 1 : 0) || qp->A_col[k] >= n)
+                    return WQP_BAD_INPUT;
         }
     } else if (m > 0 && qp->A == NULL) {
         return WQP_BAD_INPUT;
     }
-    if (qp->Hinv_range != NULL) {
+    if (qp->J_end != NULL) {
         for (i = 0; i < n; ++i)
-            if (qp->Hinv_range[2 * i] < 0 || qp->Hinv_range[2 * i] > qp->Hinv_range[2 * i + 1] ||
-                qp->Hinv_range[2 * i + 1] > n)
-                return WQP_BAD_INPUT;
+            if (qp->J_end[i] <= i || qp->J_end[i] > n) return WQP_BAD_INPUT;
     }
     for (i = 0; i < n; ++i) {
-        const double hii = qp->Hinv[(size_t)i * (size_t)n + (size_t)i];
-        if (!(hii > 0.0) || !isfinite(hii) || !isfinite(qp->g[i])) return WQP_BAD_INPUT;
+        const double jii = qp->J[(size_t)i * (size_t)n + (size_t)i];
+        if (!(jii > 0.0) || !isfinite(jii) || !isfinite(qp->g[i])) return WQP_BAD_INPUT;
     }
     for (i = 0; i < m; ++i) {
         const double lo = qp->lb[i], hi = qp->ub[i];
@@ -374,7 +389,7 @@ int wqp_solve(const wqp_qp *qp, wqp_work *w, double *doubles, int *ints, const i
         c.scale[i] = s > 0.0 ? 1.0 / sqrt(s) : 1.0;
     }
     /* xu = -H^-1 g, s0 = A xu */
-    hinv_times(&c, qp->g, c.xu);
+    hinv_times(&c, qp->g, c.h, c.xu);
     for (i = 0; i < n; ++i) c.xu[i] = -c.xu[i];
     for (i = 0; i < m; ++i) c.s0[i] = row_dot(qp, i, c.xu);
     for (i = 0; i < m && status == WQP_SOLVED; ++i) { /* equality rows first, never dropped */

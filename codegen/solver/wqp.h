@@ -3,7 +3,10 @@
  *
  *     minimise 1/2 x'Hx + g'x   subject to   lb <= A x <= ub
  *
- * H is given by its inverse (H is constant in the MPC: H^-1 is computed once, at generation).
+ * H is given by J = L^-T, the inverse transpose of its Cholesky factor (H = L L', H^-1 = J J'; H
+ * is constant in the MPC: J is computed once, at generation). Products by H^-1 are two triangular
+ * products, J (J' b): as accurate as triangular solves, where an explicit H^-1 loses digits when g
+ * is large (H^-1 (N lambda - g) then cancels), and without the solves' chains of dependences.
  * The method is the dual active-set method of Goldfarb and Idnani (1983) written on the dual
  * (Gram) matrix G = A H^-1 A': it starts from the unconstrained minimiser x_u = -H^-1 g, adds
  * the most violated constraint, and keeps the working set's multipliers non-negative (partial
@@ -48,7 +51,7 @@ extern "C" {
 typedef struct {
     int n;              /* variables */
     int m;              /* two-sided rows */
-    const double *Hinv; /* n*n row-major H^-1 (symmetric, positive definite) */
+    const double *J;    /* n*n row-major, upper triangular: J = L^-T for H = L L' */
     const double *g;    /* n */
     const double *A;    /* m*n row-major */
     const double *lb;
@@ -59,8 +62,8 @@ typedef struct {
      * (it may be NULL). */
     const int *A_start, *A_col;
     const double *A_val;
-    /* Hinv_range (2n): row j of H^-1 is zero outside columns Hinv_range[2j] .. Hinv_range[2j+1]-1. */
-    const int *Hinv_range;
+    /* J_end (n): row i of J is zero from column J_end[i] (> i) on, e.g. for a block-diagonal H. */
+    const int *J_end;
 } wqp_qp;
 
 typedef struct {

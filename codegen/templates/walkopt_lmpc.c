@@ -76,6 +76,21 @@ static int phase_matches(const double *p, int phase) {
     return 1;
 }
 
+/* A's numeric nonzeros by row, from its structural ones (the yaws at zero leave half of them 0). */
+static void compress(walkopt_lmpc_workspace *ws) {
+    int i, k, nnz = 0;
+    for (i = 0; i < WALKOPT_NR; ++i) {
+        ws->A_start[i] = nnz;
+        for (k = walkopt_A_struct_start[i]; k < walkopt_A_struct_start[i + 1]; ++k) {
+            if (ws->A[k] != 0.0) {
+                ws->A_col[nnz] = walkopt_A_struct_col[k];
+                ws->A_val[nnz++] = ws->A[k];
+            }
+        }
+    }
+    ws->A_start[WALKOPT_NR] = nnz;
+}
+
 /* The tick's parameters, column-major, in the order of walkopt_qp_data's inputs. */
 static void parameters(const walkopt_lmpc_input *in, double *p) {
     const int k = in->sample, c = in->n_landed - 1;
@@ -193,8 +208,8 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
     phase = walkopt_phase_of[in->sample];
     qp.n = WALKOPT_NV;
     qp.m = WALKOPT_NR;
-    qp.Hinv = walkopt_Hinv;
-    qp.Hinv_range = walkopt_Hinv_range;
+    qp.J = walkopt_J;
+    qp.J_end = walkopt_J_end;
     qp.g = ws->g;
     qp.A = NULL;
     qp.lb = ws->lba;
@@ -207,10 +222,11 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
     } else { /* A from CasADi (structural nonzeros), the columns of G formed as needed */
         res[0] = ws->A;
         if (walkopt_qp_matrix(arg, res, ws->casadi_iw, ws->casadi_w, 0) != 0) return WALKOPT_BAD_INPUT;
+        compress(ws);
         qp.G = NULL;
-        qp.A_start = walkopt_A_struct_start;
-        qp.A_col = walkopt_A_struct_col;
-        qp.A_val = ws->A;
+        qp.A_start = ws->A_start;
+        qp.A_col = ws->A_col;
+        qp.A_val = ws->A_val;
     }
     if (ws->last_sample != in->sample - 1) ws->n_warm = 0;
     status = wqp_solve(&qp, &ws->qp, ws->qp_doubles, ws->qp_ints, ws->warm, ws->n_warm, ws->u);

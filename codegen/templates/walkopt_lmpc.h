@@ -8,8 +8,9 @@
  *
  * The QP data of a tick come from CasADi's code generator (walkopt_qp_data.c), applied to the
  * same casadi.Function the Python MPC solves; the QP is solved by wqp (wqp.c, Goldfarb-Idnani
- * dual active set on the dual matrix G = A H^-1 A': H^-1 and, per gait phase, G precomputed at
- * generation time; warm-started from the previous tick's active set shifted by one sample).
+ * dual active set on the dual matrix G = A H^-1 A': J = L^-T of the constant H = L L' and, per gait
+ * phase, A and G precomputed at generation time; warm-started from the previous tick's active
+ * set shifted by one sample).
  * Sizes are in walkopt_tables.h.
  *
  * The workspace holds no pointers: it may be copied (struct assignment, memcpy) and the copy
@@ -61,6 +62,8 @@ typedef struct {
     double param[WALKOPT_NP];         /* the tick's parameters, in the QP data function's order */
     double g[WALKOPT_NV], lba[WALKOPT_NR], uba[WALKOPT_NR];
     double A[WALKOPT_A_NNZ + 1];      /* A's structural nonzeros (when no phase table serves) */
+    double A_val[WALKOPT_A_NNZ + 1];  /* and its numeric nonzeros by row (CSR) */
+    int A_col[WALKOPT_A_NNZ + 1], A_start[WALKOPT_NR + 1];
     double casadi_w[WALKOPT_CASADI_W + 1];
     long long casadi_iw[WALKOPT_CASADI_IW + 1];
     int warm[WALKOPT_NV];

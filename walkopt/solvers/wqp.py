@@ -2,7 +2,7 @@
 
 The shared library is compiled on first use with the system C compiler (``cc``, C99, ``-O2``)
 into a cache folder keyed by the source's hash. The solver is the Goldfarb-Idnani dual active set
-of ``wqp.h``; the inverse of the (constant) Hessian is computed once per distinct H.
+of ``wqp.h``; J = L⁻ᵀ of the (constant) Hessian H = L Lᵀ is computed once per distinct H.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ class _QP(ctypes.Structure):
     _fields_ = [
         ("n", ctypes.c_int),
         ("m", ctypes.c_int),
-        ("Hinv", ctypes.POINTER(ctypes.c_double)),
+        ("J", ctypes.POINTER(ctypes.c_double)),
         ("g", ctypes.POINTER(ctypes.c_double)),
         ("A", ctypes.POINTER(ctypes.c_double)),
         ("lb", ctypes.POINTER(ctypes.c_double)),
@@ -37,7 +37,7 @@ class _QP(ctypes.Structure):
         ("A_start", ctypes.POINTER(ctypes.c_int)),
         ("A_col", ctypes.POINTER(ctypes.c_int)),
         ("A_val", ctypes.POINTER(ctypes.c_double)),
-        ("Hinv_range", ctypes.POINTER(ctypes.c_int)),
+        ("J_end", ctypes.POINTER(ctypes.c_int)),
     ]
 
 
@@ -106,15 +106,14 @@ class WQPSolver:
         start = time.perf_counter()
         H = np.ascontiguousarray(np.asarray(H, dtype=float))
         key = H.tobytes()
-        if key != self._h_key:  # constant Hessian: inverted once
-            np.linalg.cholesky(H)  # raises unless positive definite
-            self._Hinv = np.ascontiguousarray(np.linalg.inv(H))
+        if key != self._h_key:  # constant Hessian: factorised once
+            self._J = np.ascontiguousarray(np.linalg.inv(np.linalg.cholesky(H)).T)
             self._h_key = key
         g = np.ascontiguousarray(np.asarray(g, dtype=float).ravel())
         A = np.ascontiguousarray(np.asarray(A, dtype=float))
         lb = np.ascontiguousarray(np.asarray(lba, dtype=float).ravel())
         ub = np.ascontiguousarray(np.asarray(uba, dtype=float).ravel())
-        qp = _QP(self.n, self.m, _ptr(self._Hinv), _ptr(g), _ptr(A), _ptr(lb), _ptr(ub), None)
+        qp = _QP(self.n, self.m, _ptr(self._J), _ptr(g), _ptr(A), _ptr(lb), _ptr(ub), None)
         x = np.zeros(self.n)
         w = np.ascontiguousarray(warm if warm is not None else np.zeros(0), dtype=np.intc)
         status = self.lib.wqp_solve(
@@ -134,14 +133,15 @@ HARNESS = SOURCE_DIR.parent / "harness" / "wqp_harness.c"
 
 def write_harness_input(path: Path, qps: list[dict], gram: bool = False) -> tuple[int, int]:
     """Write QPs (H, g, A, lba, uba) for ``codegen/harness/wqp_harness.c``, with ``gram`` also
-    G = A H^-1 A' of each (as the MPC's per-phase tables give it); returns (n, m)."""
+    G = A H⁻¹ Aᵀ of each (as the MPC's per-phase tables give it); returns (n, m)."""
     n = int(np.asarray(qps[0]["g"]).size)
     m = int(np.asarray(qps[0]["lba"]).size)
     chunks = [np.array([n, m, len(qps), int(gram)], dtype=np.int32).tobytes()]
     for qp in qps:
-        Hinv = np.linalg.inv(np.asarray(qp["H"], dtype=float))
+        J = np.linalg.inv(np.linalg.cholesky(np.asarray(qp["H"], dtype=float))).T
         A = np.asarray(qp["A"], dtype=float)
-        parts = [Hinv, qp["g"], A, qp["lba"], qp["uba"]] + ([A @ Hinv @ A.T] if gram else [])
+        M = A @ J  # A L⁻ᵀ: G = M Mᵀ
+        parts = [J, qp["g"], A, qp["lba"], qp["uba"]] + ([M @ M.T] if gram else [])
         for part in parts:
             chunks.append(np.ascontiguousarray(np.asarray(part, dtype=float)).ravel().tobytes())
     path.write_bytes(b"".join(chunks))
