@@ -28,9 +28,9 @@ from walkopt.gait.schedule import FeetState
 from walkopt.mpc import WalkingMPC
 
 ROOT = Path(__file__).resolve().parents[1] / "codegen"
-# Above this many doubles in all (8 bytes each), the per-phase G tables are left out (the solver
-# then forms the columns of G it needs at run time).
-MAX_GRAM_DOUBLES = 1_500_000
+# Above this many nonzeros of G in all (a double and an int each), the per-phase tables are left
+# out (the solver then forms the columns of G it needs at run time).
+MAX_GRAM_NONZEROS = 1_000_000
 TEMPLATES = ("walkopt_lmpc.h", "walkopt_lmpc.c", "main.c", "Makefile", "CMakeLists.txt")
 
 
@@ -109,15 +109,9 @@ def generate(
         starts.append(offset)
         offset += s[0] * s[1]
     key, key_index, phase_of, grams, matrices = _phases(mpc, list(shapes), inputs, A, J)
-    a_start, a_col, a_val = [], [], []
-    for Ak in matrices:
-        starts_k = [len(a_col)]
-        for row in Ak:
-            nz = np.flatnonzero(row)
-            a_col.extend(nz.tolist())
-            a_val.extend(row[nz].tolist())
-            starts_k.append(len(a_col))
-        a_start.append(starts_k)
+    g_row, g_col, g_val = _sparse_rows(grams)
+    scales = [1 / np.sqrt(np.where(G.diagonal() > 0, G.diagonal(), 1.0)) for G in grams]
+    a_row, a_col, a_val = _sparse_rows(matrices)
     support = np.full((t.end_sample + N + 1, 2), -1, dtype=int)
     for s in range(t.end_sample + N + 1):
         feet = t.support(s).footsteps
@@ -164,15 +158,19 @@ def generate(
         _array("walkopt_J", J),
         _array("walkopt_J_end", np.array([np.flatnonzero(row)[-1] + 1 for row in J]), "int"),
         "/* per gait phase: the parameter entries A depends on (indices into the parameter vector),",
-        " * their values when the phase's G = A H^-1 A' was computed, the phase of each sample (-1:",
-        " * none) and G (row-major) */",
+        " * their values when the phase's A and G = A H^-1 A' were computed, and the phase of each",
+        " * sample (-1: none) */",
         _array("walkopt_key_index", np.array(key_index or [0]), "int"),
         _array("walkopt_phase_key", np.array(key) if len(key) else np.zeros(1)),
         _array("walkopt_phase_of", np.array(phase_of), "int"),
-        _array("walkopt_gram", np.array(grams) if grams else np.zeros(1)),
-        "/* per phase, A's nonzeros by row (CSR: walkopt_A_start[phase][row] into the col/val",
-        " * arrays) */",
-        _array("walkopt_A_start", np.array(a_start) if grams else np.zeros((1, 1)), "int", rows=True),
+        "/* per phase, G by sparse rows (identical rows stored once): row i's nonzeros are",
+        " * entries walkopt_G_row[phase][2i] .. [2i+1]-1 of the col/val arrays; the weights",
+        " * 1/sqrt(G_ii) of the rows' violations; A by sparse rows alike */",
+        _array("walkopt_G_row", np.array(g_row) if g_row else np.zeros((1, 1)), "int", rows=True),
+        _array("walkopt_G_col", np.array(g_col or [0]), "int"),
+        _array("walkopt_G_val", np.array(g_val or [0.0])),
+        _array("walkopt_row_scale", np.array(scales) if scales else np.zeros((1, 1)), rows=True),
+        _array("walkopt_A_row", np.array(a_row) if a_row else np.zeros((1, 1)), "int", rows=True),
         _array("walkopt_A_col", np.array(a_col or [0]), "int"),
         _array("walkopt_A_val", np.array(a_val or [0.0])),
         "/* the structural nonzeros of A by row (CSR), as walkopt_qp_matrix writes them */",
@@ -230,6 +228,24 @@ def _phases(
             matrices.append(Ak)
             key.extend(kv.tolist())
         phase_of.append(keys[kv.tobytes()])
-    if sum(g.size for g in grams) > MAX_GRAM_DOUBLES:
+    if sum(int((g != 0).sum()) for g in grams) > MAX_GRAM_NONZEROS:
         return [], key_index, [-1] * t.end_sample, [], []
     return key, key_index, phase_of, grams, matrices
+
+
+def _sparse_rows(matrices: list[np.ndarray]) -> tuple[list[list[int]], list[int], list[float]]:
+    """The matrices by sparse rows, each distinct row stored once: per matrix (start, end) of each
+    row's nonzeros in the shared column and value lists."""
+    rows, cols, vals, stored = [], [], [], {}
+    for M in matrices:
+        pairs = []
+        for row in M:
+            nz = np.flatnonzero(row)
+            k = (nz.tobytes(), row[nz].tobytes())
+            if k not in stored:
+                stored[k] = (len(cols), len(cols) + len(nz))
+                cols.extend(nz.tolist())
+                vals.extend(row[nz].tolist())
+            pairs.extend(stored[k])
+        rows.append(pairs)
+    return rows, cols, vals

@@ -63,9 +63,12 @@ int main(int argc, char **argv) {
         qp.lb = qp.A + (size_t)m * (size_t)n;
         qp.ub = qp.lb + m;
         qp.G = has_G ? qp.ub + m : NULL;
-        qp.A_start = qp.A_col = NULL;
+        qp.A_row = qp.A_col = NULL;
         qp.A_val = NULL;
         qp.J_end = NULL;
+        qp.G_row = qp.G_col = NULL;
+        qp.G_val = NULL;
+        qp.row_scale = NULL;
         for (rep = 0; rep < repeats; ++rep) {
             double t0 = now();
             status = wqp_solve(&qp, &w, wd, wi, warm, n_warm, x);

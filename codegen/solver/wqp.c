@@ -92,10 +92,10 @@ static void axpy(double *restrict y, double alpha, const double *restrict x, int
 
 /* a_row' v */
 static double row_dot(const wqp_qp *qp, int row, const double *v) {
-    if (qp->A_start != NULL) {
+    if (qp->A_row != NULL) {
         double s = 0.0;
         int k;
-        for (k = qp->A_start[row]; k < qp->A_start[row + 1]; ++k) s += qp->A_val[k] * v[qp->A_col[k]];
+        for (k = qp->A_row[2 * row]; k < qp->A_row[2 * row + 1]; ++k) s += qp->A_val[k] * v[qp->A_col[k]];
         return s;
     }
     return dot(qp->A + (size_t)row * (size_t)qp->n, v, qp->n);
@@ -103,9 +103,9 @@ static double row_dot(const wqp_qp *qp, int row, const double *v) {
 
 /* y += alpha a_row */
 static void row_axpy(const wqp_qp *qp, int row, double alpha, double *y) {
-    if (qp->A_start != NULL) {
+    if (qp->A_row != NULL) {
         int k;
-        for (k = qp->A_start[row]; k < qp->A_start[row + 1]; ++k) y[qp->A_col[k]] += alpha * qp->A_val[k];
+        for (k = qp->A_row[2 * row]; k < qp->A_row[2 * row + 1]; ++k) y[qp->A_col[k]] += alpha * qp->A_val[k];
     } else {
         axpy(y, alpha, qp->A + (size_t)row * (size_t)qp->n, qp->n);
     }
@@ -130,8 +130,9 @@ static void hinv_times(const ctx *c, const double *b, double *t, double *y) {
     for (i = 0; i < n; ++i) y[i] = dot(J + (size_t)i * (size_t)n + i, t + i, (end ? end[i] : n) - i);
 }
 
-/* Slot s := sign G(:, row) of constraint con, from the table or as A (H^-1 a_row). */
-static void fill_column(const ctx *c, int con, int s) {
+/* Slot s := sign G(:, row) of constraint con, from the tables or as A (H^-1 a_row). Returns
+ * WQP_BAD_INPUT for a sparse row of G with a column out of range. */
+static int fill_column(const ctx *c, int con, int s) {
     const wqp_qp *qp = c->qp;
     const int n = c->n, m = c->m, row = con >> 1;
     const double sg = sign_of(con);
@@ -140,6 +141,14 @@ static void fill_column(const ctx *c, int con, int s) {
     if (qp->G != NULL) {
         const double *gr = qp->G + (size_t)row * (size_t)m;
         for (i = 0; i < m; ++i) out[i] = sg * gr[i];
+    } else if (qp->G_row != NULL) {
+        int k;
+        for (i = 0; i < m; ++i) out[i] = 0.0;
+        for (k = qp->G_row[2 * row]; k < qp->G_row[2 * row + 1]; ++k) {
+            const int j = qp->G_col[k];
+            if (j < 0 || j >= m) return WQP_BAD_INPUT;
+            out[j] = sg * qp->G_val[k];
+        }
     } else {
         int lo = n, hi = 0;
         for (i = 0; i < n; ++i) c->v[i] = 0.0;
@@ -152,8 +161,8 @@ static void fill_column(const ctx *c, int con, int s) {
             }
         for (i = 0; i < m; ++i) {
             /* CSR rows with sorted columns: a row whose columns miss lo .. hi-1 gives 0 */
-            if (qp->A_start != NULL) {
-                const int a = qp->A_start[i], b = qp->A_start[i + 1];
+            if (qp->A_row != NULL) {
+                const int a = qp->A_row[2 * i], b = qp->A_row[2 * i + 1];
                 if (a == b || qp->A_col[b - 1] < lo || qp->A_col[a] >= hi) {
                     out[i] = 0.0;
                     continue;
@@ -162,6 +171,7 @@ static void fill_column(const ctx *c, int con, int s) {
             out[i] = sg * row_dot(qp, i, c->h);
         }
     }
+    return WQP_SOLVED;
 }
 
 /* a_row'x for the current multipliers (and `up` of the candidate in slot slot[q]). */
@@ -217,7 +227,7 @@ static int add(ctx *c, int p, int equality) {
     const double sg_p = sign_of(p), b_p = bound_of(c->qp, p);
     double up = 0.0, Gpp;
     wqp_work *w = c->w;
-    fill_column(c, p, c->slot[w->n_active]);
+    if (fill_column(c, p, c->slot[w->n_active]) != WQP_SOLVED) return WQP_BAD_INPUT;
     Gpp = sg_p * col(c, c->slot[w->n_active])[row_p];
     for (;;) {
         const int q = w->n_active;
@@ -341,17 +351,22 @@ int wqp_solve(const wqp_qp *qp, wqp_work *w, double *doubles, int *ints, const i
         return WQP_BAD_INPUT;
     n = qp->n;
     m = qp->m;
-    if (qp->A_start != NULL) {
-        if (qp->A_col == NULL || qp->A_val == NULL || qp->A_start[0] < 0) return WQP_BAD_INPUT;
+    if (qp->A_row != NULL) {
+        if (qp->A_col == NULL || qp->A_val == NULL) return WQP_BAD_INPUT;
         for (i = 0; i < m; ++i) {
             int k;
-            if (qp->A_start[i + 1] < qp->A_start[i]) return WQP_BAD_INPUT;
-            for (k = qp->A_start[i]; k < qp->A_start[i + 1]; ++k)
-                if (qp->A_col[k] < (k > qp->A_start[i] ? qp->A_col[k - 1] + 1 : 0) || qp->A_col[k] >= n)
+            if (qp->A_row[2 * i] < 0 || qp->A_row[2 * i + 1] < qp->A_row[2 * i]) return WQP_BAD_INPUT;
+            for (k = qp->A_row[2 * i]; k < qp->A_row[2 * i + 1]; ++k)
+                if (qp->A_col[k] < (k > qp->A_row[2 * i] ? qp->A_col[k - 1] + 1 : 0) || qp->A_col[k] >= n)
                     return WQP_BAD_INPUT;
         }
     } else if (m > 0 && qp->A == NULL) {
         return WQP_BAD_INPUT;
+    }
+    if (qp->G == NULL && qp->G_row != NULL) {
+        if (qp->G_col == NULL || qp->G_val == NULL) return WQP_BAD_INPUT;
+        for (i = 0; i < m; ++i)
+            if (qp->G_row[2 * i] < 0 || qp->G_row[2 * i + 1] < qp->G_row[2 * i]) return WQP_BAD_INPUT;
     }
     if (qp->J_end != NULL) {
         for (i = 0; i < n; ++i)
@@ -376,12 +391,17 @@ int wqp_solve(const wqp_qp *qp, wqp_work *w, double *doubles, int *ints, const i
     for (i = 0; i < m; ++i) {
         double s;
         c.inW[i] = 0;
+        if (qp->row_scale != NULL) {
+            if (!(qp->row_scale[i] > 0.0) || !isfinite(qp->row_scale[i])) return WQP_BAD_INPUT;
+            c.scale[i] = qp->row_scale[i];
+            continue;
+        }
         if (qp->G != NULL) {
             s = qp->G[(size_t)i * (size_t)m + (size_t)i];
-        } else if (qp->A_start != NULL) {
+        } else if (qp->A_row != NULL) {
             int k;
             s = 0.0;
-            for (k = qp->A_start[i]; k < qp->A_start[i + 1]; ++k) s += qp->A_val[k] * qp->A_val[k];
+            for (k = qp->A_row[2 * i]; k < qp->A_row[2 * i + 1]; ++k) s += qp->A_val[k] * qp->A_val[k];
         } else {
             const double *a = qp->A + (size_t)i * (size_t)n;
             s = dot(a, a, n);
@@ -404,6 +424,7 @@ int wqp_solve(const wqp_qp *qp, wqp_work *w, double *doubles, int *ints, const i
         if (p < 0) break;
         status = add(&c, p, 0);
     }
+    if (status == WQP_BAD_INPUT) return status;
     primal(&c, x, status == WQP_SOLVED);
     return status;
 }

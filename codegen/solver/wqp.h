@@ -57,13 +57,20 @@ typedef struct {
     const double *lb;
     const double *ub;   /* m each; +-INFINITY allowed; lb == ub: an equality row */
     const double *G;    /* m*m row-major A H^-1 A' (for this A), or NULL: computed as needed */
-    /* Optional structure, NULL for dense. A by rows (CSR): row i's nonzeros are entries
-     * A_start[i] .. A_start[i + 1] - 1 of A_col (columns) and A_val; when given, A is not read
-     * (it may be NULL). */
-    const int *A_start, *A_col;
+    /* Optional structure, NULL for dense. A by sparse rows (rows may be shared between
+     * problems): row i's nonzeros are entries A_row[2i] .. A_row[2i+1]-1 of A_col (columns,
+     * increasing within a row) and A_val; when given, A is not read (it may be NULL). */
+    const int *A_row, *A_col;
     const double *A_val;
     /* J_end (n): row i of J is zero from column J_end[i] (> i) on, e.g. for a block-diagonal H. */
     const int *J_end;
+    /* Or, when G is NULL, G by sparse rows (rows may be shared between problems): row i's
+     * nonzeros are entries G_row[2i] .. G_row[2i+1]-1 of G_col (columns) and G_val. */
+    const int *G_row, *G_col;
+    const double *G_val;
+    /* row_scale (m), optional: the weight of row i's violation when the row to add is chosen
+     * (default 1/sqrt(G_ii) with a dense G, else 1/|a_i|); any positive weights are exact. */
+    const double *row_scale;
 } wqp_qp;
 
 typedef struct {

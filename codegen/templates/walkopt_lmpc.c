@@ -80,15 +80,15 @@ static int phase_matches(const double *p, int phase) {
 static void compress(walkopt_lmpc_workspace *ws) {
     int i, k, nnz = 0;
     for (i = 0; i < WALKOPT_NR; ++i) {
-        ws->A_start[i] = nnz;
+        ws->A_row[2 * i] = nnz;
         for (k = walkopt_A_struct_start[i]; k < walkopt_A_struct_start[i + 1]; ++k) {
             if (ws->A[k] != 0.0) {
                 ws->A_col[nnz] = walkopt_A_struct_col[k];
                 ws->A_val[nnz++] = ws->A[k];
             }
         }
+        ws->A_row[2 * i + 1] = nnz;
     }
-    ws->A_start[WALKOPT_NR] = nnz;
 }
 
 /* The tick's parameters, column-major, in the order of walkopt_qp_data's inputs. */
@@ -215,8 +215,12 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
     qp.lb = ws->lba;
     qp.ub = ws->uba;
     if (phase_matches(ws->param, phase)) { /* this tick's A is the phase's: its tables serve */
-        qp.G = walkopt_gram + (size_t)phase * WALKOPT_NR * WALKOPT_NR;
-        qp.A_start = walkopt_A_start[phase];
+        qp.G = NULL;
+        qp.G_row = walkopt_G_row[phase];
+        qp.G_col = walkopt_G_col;
+        qp.G_val = walkopt_G_val;
+        qp.row_scale = walkopt_row_scale[phase];
+        qp.A_row = walkopt_A_row[phase];
         qp.A_col = walkopt_A_col;
         qp.A_val = walkopt_A_val;
     } else { /* A from CasADi (structural nonzeros), the columns of G formed as needed */
@@ -224,7 +228,10 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
         if (walkopt_qp_matrix(arg, res, ws->casadi_iw, ws->casadi_w, 0) != 0) return WALKOPT_BAD_INPUT;
         compress(ws);
         qp.G = NULL;
-        qp.A_start = ws->A_start;
+        qp.G_row = qp.G_col = NULL;
+        qp.G_val = NULL;
+        qp.row_scale = NULL;
+        qp.A_row = ws->A_row;
         qp.A_col = ws->A_col;
         qp.A_val = ws->A_val;
     }

@@ -63,7 +63,7 @@ typedef struct {
     double g[WALKOPT_NV], lba[WALKOPT_NR], uba[WALKOPT_NR];
     double A[WALKOPT_A_NNZ + 1];      /* A's structural nonzeros (when no phase table serves) */
     double A_val[WALKOPT_A_NNZ + 1];  /* and its numeric nonzeros by row (CSR) */
-    int A_col[WALKOPT_A_NNZ + 1], A_start[WALKOPT_NR + 1];
+    int A_col[WALKOPT_A_NNZ + 1], A_row[2 * WALKOPT_NR];
     double casadi_w[WALKOPT_CASADI_W + 1];
     long long casadi_iw[WALKOPT_CASADI_IW + 1];
     int warm[WALKOPT_NV];

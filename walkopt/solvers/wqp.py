@@ -34,10 +34,14 @@ class _QP(ctypes.Structure):
         ("lb", ctypes.POINTER(ctypes.c_double)),
         ("ub", ctypes.POINTER(ctypes.c_double)),
         ("G", ctypes.POINTER(ctypes.c_double)),
-        ("A_start", ctypes.POINTER(ctypes.c_int)),
+        ("A_row", ctypes.POINTER(ctypes.c_int)),
         ("A_col", ctypes.POINTER(ctypes.c_int)),
         ("A_val", ctypes.POINTER(ctypes.c_double)),
         ("J_end", ctypes.POINTER(ctypes.c_int)),
+        ("G_row", ctypes.POINTER(ctypes.c_int)),
+        ("G_col", ctypes.POINTER(ctypes.c_int)),
+        ("G_val", ctypes.POINTER(ctypes.c_double)),
+        ("row_scale", ctypes.POINTER(ctypes.c_double)),
     ]
 
 
