@@ -21,6 +21,8 @@ typedef struct {
     int *active;    /* n: constraint numbers, by position */
     int *slot;      /* n + 1: column slot of each position (and of the candidate at n_active) */
     int *inW;       /* m: 1 when a side of the row is in the working set, 2 redundant equality */
+    int *cand;      /* m: violated constraints of the last full scan, tried before the next one */
+    int n_cand, next_cand;
 } ctx;
 
 size_t wqp_doubles(int n, int m) {
@@ -62,6 +64,7 @@ static void lay_out(ctx *c, double *d, int *iw) {
     c->active = iw;
     c->slot = c->active + n;
     c->inW = c->slot + n + 1;
+    c->cand = c->inW + m;
 }
 
 /* Four partial sums: independent chains the compiler can pipeline (or vectorise). */
@@ -297,6 +300,14 @@ static int choose(ctx *c, const int *warm, int n_warm, int *next_warm) {
         if (!isfinite(b)) continue;
         if (sign_of(con) * row_value(c, con >> 1, 0.0) - b < -tol * (1.0 + fabs(b))) return con;
     }
+    while (c->next_cand < c->n_cand) { /* the last scan's other violated rows, O(|W|) each */
+        double b;
+        con = c->cand[c->next_cand++];
+        if (c->inW[con >> 1]) continue;
+        b = bound_of(qp, con);
+        if (sign_of(con) * row_value(c, con >> 1, 0.0) - b < -tol * (1.0 + fabs(b))) return con;
+    }
+    c->n_cand = c->next_cand = 0;
     for (i = 0; i < m; ++i) c->ax[i] = c->s0[i];
     for (j = 0; j < q; ++j) axpy(c->ax, c->lambda[j], col(c, c->slot[j]), m);
     for (i = 0; i < m; ++i) {
@@ -304,14 +315,20 @@ static int choose(ctx *c, const int *warm, int n_warm, int *next_warm) {
         double s;
         if (c->inW[i]) continue;
         s = ax - lo;
-        if (s < -tol * (1.0 + fabs(lo)) && s * c->scale[i] < worst) {
-            worst = s * c->scale[i];
-            best = 2 * i;
+        if (s < -tol * (1.0 + fabs(lo))) {
+            c->cand[c->n_cand++] = 2 * i;
+            if (s * c->scale[i] < worst) {
+                worst = s * c->scale[i];
+                best = 2 * i;
+            }
         }
         s = hi - ax;
-        if (s < -tol * (1.0 + fabs(hi)) && s * c->scale[i] < worst) {
-            worst = s * c->scale[i];
-            best = 2 * i + 1;
+        if (s < -tol * (1.0 + fabs(hi))) {
+            c->cand[c->n_cand++] = 2 * i + 1;
+            if (s * c->scale[i] < worst) {
+                worst = s * c->scale[i];
+                best = 2 * i + 1;
+            }
         }
     }
     return best;
@@ -388,6 +405,7 @@ int wqp_solve(const wqp_qp *qp, wqp_work *w, double *doubles, int *ints, const i
     w->n_active = 0;
     w->iterations = 0;
     for (i = 0; i <= n; ++i) c.slot[i] = i;
+    c.n_cand = c.next_cand = 0;
     for (i = 0; i < m; ++i) {
         double s;
         c.inW[i] = 0;

@@ -46,7 +46,7 @@ extern "C" {
 
 /* Doubles and ints of the buffers for n variables and m rows (constant expressions). */
 #define WQP_DOUBLES(n, m) ((n) * ((n) + 1) + ((n) + 1) * (m) + 5 * (n) + 3 * (m))
-#define WQP_INTS(n, m) (2 * (n) + (m) + 1)
+#define WQP_INTS(n, m) (2 * (n) + 2 * (m) + 1)
 
 typedef struct {
     int n;              /* variables */
