@@ -14,8 +14,12 @@ DAQP is fetched by pip into the cache (``pip download daqp==0.11.0 --no-binary :
 and built there; its source is never kept in the repository. Both programs' solutions are checked
 against the Python MPC's (qpOASES). Prints a Markdown table; ratios are within one round.
 
+With ``--baseline DIR`` (a generated directory of another version, e.g. before a change; read,
+never written) its ``walkopt_lmpc_step`` is timed in the same rounds, for the horizon it was
+generated for.
+
 usage: PYTHONPATH=. python codegen/harness/run_bench.py [--horizons 15 30 60] [--rounds 5]
-       [--repeats 20] [--flags "-std=c99 -O2"] [--cache DIR] [--core 1]
+       [--repeats 20] [--flags "-std=c99 -O2"] [--cache DIR] [--core 1] [--baseline DIR ...]
 """
 
 from __future__ import annotations
@@ -119,6 +123,18 @@ def build(cache: Path, N: int, flags: str, daqp_src: Path) -> tuple[Path, Path]:
     return ours, daqp
 
 
+def build_baseline(cache: Path, directory: Path, flags: str) -> tuple[int, Path]:
+    """(N, bench_lmpc binary) of a generated directory, compiled into the cache."""
+    tables = (directory / "walkopt_tables.h").read_text()
+    N = int(tables.split("#define WALKOPT_N ")[1].split()[0])
+    tag = hashlib.sha256((str(directory.resolve()) + flags).encode()).hexdigest()[:8]
+    exe = cache / f"bench_baseline-N{N}-{tag}"
+    srcs = [str(directory / f) for f in ("walkopt_lmpc.c", "walkopt_qp_data.c", "wqp.c")]
+    subprocess.run(["cc", *flags.split(), f"-I{directory}", f"-I{HARNESS}", str(HARNESS / "bench_lmpc.c"), *srcs,
+                    "-o", str(exe), "-lm"], check=True)  # fmt: skip
+    return N, exe
+
+
 def run(cmd: list[str], core: int) -> dict:
     r = subprocess.run(["taskset", "-c", str(core), *cmd], capture_output=True, text=True, check=True)
     words = r.stdout.split()
@@ -133,23 +149,28 @@ def main() -> None:
     ap.add_argument("--flags", default="-std=c99 -O2")
     ap.add_argument("--cache", type=Path, default=Path(tempfile.gettempdir()) / "walkopt-bench-cache")
     ap.add_argument("--core", type=int, default=1)
+    ap.add_argument("--baseline", type=Path, action="append", default=[])
     a = ap.parse_args()
     a.cache.mkdir(parents=True, exist_ok=True)
     daqp_src = fetch_daqp(a.cache)
+    baselines = dict(build_baseline(a.cache, b, a.flags) for b in a.baseline)
     print(f"flags: {a.flags}; {a.rounds} rounds, best of {a.repeats} replays per tick, core {a.core}\n")
     print("| N | ticks | ours step median / p99 [µs] | DAQP warm solve median / p99 [µs] "
-          "| DAQP/ours median | DAQP/ours p99 | ours max err | DAQP max err |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|")
+          "| DAQP/ours median | DAQP/ours p99 | ours max err | DAQP max err | baseline step median / p99 [µs] "
+          "| baseline/ours median | baseline/ours p99 |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for N in a.horizons:
         d = record(a.cache, N)
         ours, daqp = build(a.cache, N, a.flags, daqp_src)
         with tempfile.TemporaryDirectory() as tmp:
-            t, q, o1, o2 = (Path(tmp) / s for s in ("ticks.bin", "qps.bin", "o1.bin", "o2.bin"))
+            t, q, o1, o2, o3 = (Path(tmp) / s for s in ("ticks.bin", "qps.bin", "o1.bin", "o2.bin", "o3.bin"))
             write_inputs(d, t, q)
             rows = []
             for r in range(a.rounds):
                 progs = [("ours", [str(ours), str(t), str(a.repeats), str(o1)]),
                          ("daqp", [str(daqp), str(q), str(a.repeats), str(o2)])]  # fmt: skip
+                if N in baselines:
+                    progs.append(("base", [str(baselines[N]), str(t), str(a.repeats), str(o3)]))
                 res = dict((name, run(cmd, a.core)) for name, cmd in (progs if r % 2 == 0 else progs[::-1]))
                 rows.append(res)
             nv = d["solutions"].shape[1]
@@ -164,9 +185,14 @@ def main() -> None:
 
         rm = np.median([r["daqp"]["median_ns"] / r["ours"]["median_ns"] for r in rows])
         rp = np.median([r["daqp"]["p99_ns"] / r["ours"]["p99_ns"] for r in rows])
+        base = "| – | – | – |"
+        if N in baselines:
+            bm = np.median([r["base"]["median_ns"] / r["ours"]["median_ns"] for r in rows])
+            bp = np.median([r["base"]["p99_ns"] / r["ours"]["p99_ns"] for r in rows])
+            base = f"| {med('base', 'median_ns'):.2f} / {med('base', 'p99_ns'):.2f} | {bm:.2f} | {bp:.2f} |"
         print(f"| {N} | {len(d['sample'])} | {med('ours', 'median_ns'):.2f} / {med('ours', 'p99_ns'):.2f} "
               f"| {med('daqp', 'median_ns'):.2f} / {med('daqp', 'p99_ns'):.2f} | {rm:.2f} | {rp:.2f} "
-              f"| {err_o:.1e}{bad} | {err_d:.1e} |", flush=True)  # fmt: skip
+              f"| {err_o:.1e}{bad} | {err_d:.1e} {base}", flush=True)  # fmt: skip
 
 
 if __name__ == "__main__":
