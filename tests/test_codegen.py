@@ -125,7 +125,9 @@ def test_bad_input_writes_nothing_to_out():
     landed = np.ascontiguousarray(np.column_stack([feet.positions, feet.theta]))
     dp = ctypes.POINTER(ctypes.c_double)
 
-    def call(x=tuple(state.x), n_reference=len(mpc._reference)):
+    def call(x=None, n_reference=None):
+        x = tuple(state.x) if x is None else x
+        n_reference = len(mpc._reference) if n_reference is None else n_reference
         inp = mpc._Input(k, (ctypes.c_double * 3)(*x), (ctypes.c_double * 3)(*state.y),
                          landed.ctypes.data_as(dp), len(landed),
                          (ctypes.c_double * 2)(*feet.swing_position),
@@ -199,7 +201,13 @@ def test_workspace_copy_is_independent(generated, tmp_path):
     src = tmp_path / "copy.c"
     src.write_text(COPY_TEST)
     exe = tmp_path / "copy"
-    flags = [*STRICT.split(), "-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all"]
+    flags = [
+        *STRICT.split(),
+        "-O1",
+        "-g",
+        "-fsanitize=address,undefined",
+        "-fno-sanitize-recover=all",
+    ]
     srcs = [str(generated / f) for f in ("walkopt_lmpc.c", "walkopt_qp_data.c", "wqp.c")]
     r = subprocess.run(["cc", *flags, f"-I{generated}", "-o", str(exe), str(src), *srcs, "-lm"],
                        capture_output=True, text=True)  # fmt: skip

@@ -205,7 +205,7 @@ def _phases(
     configuration's reference footsteps their values (the phase's key), A and G = A H⁻¹ Aᵀ, one
     per distinct key. The C code uses a phase's A and G only when the tick's key equals it
     exactly (A is then the tick's matrix, as CasADi evaluates it)."""
-    f, t = mpc.formulation, mpc.timing
+    t = mpc.timing
     p = ca.vertcat(*(ca.vec(s) for s in inputs))
     key_index = sorted(set(ca.jacobian(ca.vec(A), p).sparsity().get_col()))
     matrix = ca.Function("A", inputs, [A])

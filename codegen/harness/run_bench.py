@@ -136,7 +136,9 @@ def build_baseline(cache: Path, directory: Path, flags: str) -> tuple[int, Path]
 
 
 def run(cmd: list[str], core: int) -> dict:
-    r = subprocess.run(["taskset", "-c", str(core), *cmd], capture_output=True, text=True, check=True)
+    r = subprocess.run(
+        ["taskset", "-c", str(core), *cmd], capture_output=True, text=True, check=True
+    )
     words = r.stdout.split()
     return {k: float(v) / 1e3 for k, v in zip(words[::2], words[1::2], strict=True)}
 
@@ -147,14 +149,18 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--repeats", type=int, default=20)
     ap.add_argument("--flags", default="-std=c99 -O2")
-    ap.add_argument("--cache", type=Path, default=Path(tempfile.gettempdir()) / "walkopt-bench-cache")
+    ap.add_argument(
+        "--cache", type=Path, default=Path(tempfile.gettempdir()) / "walkopt-bench-cache"
+    )
     ap.add_argument("--core", type=int, default=1)
     ap.add_argument("--baseline", type=Path, action="append", default=[])
     a = ap.parse_args()
     a.cache.mkdir(parents=True, exist_ok=True)
     daqp_src = fetch_daqp(a.cache)
     baselines = dict(build_baseline(a.cache, b, a.flags) for b in a.baseline)
-    print(f"flags: {a.flags}; {a.rounds} rounds, best of {a.repeats} replays per tick, core {a.core}\n")
+    print(
+        f"flags: {a.flags}; {a.rounds} rounds, best of {a.repeats} replays per tick, core {a.core}\n"
+    )
     print("| N | ticks | ours step median / p99 [µs] | DAQP warm solve median / p99 [µs] "
           "| DAQP/ours median | DAQP/ours p99 | ours max err | DAQP max err | baseline step median / p99 [µs] "
           "| baseline/ours median | baseline/ours p99 |")  # fmt: skip
@@ -163,7 +169,9 @@ def main() -> None:
         d = record(a.cache, N)
         ours, daqp = build(a.cache, N, a.flags, daqp_src)
         with tempfile.TemporaryDirectory() as tmp:
-            t, q, o1, o2, o3 = (Path(tmp) / s for s in ("ticks.bin", "qps.bin", "o1.bin", "o2.bin", "o3.bin"))
+            t, q, o1, o2, o3 = (
+                Path(tmp) / s for s in ("ticks.bin", "qps.bin", "o1.bin", "o2.bin", "o3.bin")
+            )
             write_inputs(d, t, q)
             rows = []
             for r in range(a.rounds):
@@ -171,7 +179,9 @@ def main() -> None:
                          ("daqp", [str(daqp), str(q), str(a.repeats), str(o2)])]  # fmt: skip
                 if N in baselines:
                     progs.append(("base", [str(baselines[N]), str(t), str(a.repeats), str(o3)]))
-                res = dict((name, run(cmd, a.core)) for name, cmd in (progs if r % 2 == 0 else progs[::-1]))
+                res = dict(
+                    (name, run(cmd, a.core)) for name, cmd in (progs if r % 2 == 0 else progs[::-1])
+                )
                 rows.append(res)
             nv = d["solutions"].shape[1]
             rec = np.dtype([("s", np.int32), ("u", np.float64, (nv,))])
@@ -180,7 +190,7 @@ def main() -> None:
         err_d = float(np.abs(rd["u"] - d["solutions"]).max())
         bad = f" ({int((ro['s'] != 0).sum())} not solved)" if (ro["s"] != 0).any() else ""
 
-        def med(name: str, key: str) -> float:
+        def med(name: str, key: str, rows: list[dict] = rows) -> float:
             return float(np.median([r[name][key] for r in rows]))
 
         rm = np.median([r["daqp"]["median_ns"] / r["ours"]["median_ns"] for r in rows])
