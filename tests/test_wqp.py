@@ -52,12 +52,11 @@ def test_statuses(qps):
     lo[0], up[0] = -np.inf, q["uba"].ravel()[0]
     two = WQPSolver(A.shape[1], A.shape[0])
     assert two.solve(q["H"], q["g"], A, lo, up).status == "infeasible"
-    pushed = max(
-        data,
-        key=lambda d: (
-            ours.solve(d["H"], d["g"], d["A"], d["lba"], d["uba"]) and ours.last_iterations
-        ),
-    )
+    iterations = []
+    for d in data:
+        ours.solve(d["H"], d["g"], d["A"], d["lba"], d["uba"])
+        iterations.append(ours.last_iterations)
+    pushed = data[int(np.argmax(iterations))]
     ours._work.max_iter = 2  # the bound on additions + drops
     r = ours.solve(pushed["H"], pushed["g"], pushed["A"], pushed["lba"], pushed["uba"])
     assert r.status == "iteration limit" and not r.success
