@@ -76,12 +76,14 @@ static int phase_matches(const double *p, int phase) {
     return 1;
 }
 
-/* A's numeric nonzeros by row, from its structural ones (the yaws at zero leave half of them 0). */
-static void compress(walkopt_lmpc_workspace *ws) {
+/* A's numeric nonzeros by row, from its structural ones (the yaws at zero leave half of them 0);
+ * 0 if one is not finite (inputs so large that A overflows). */
+static int compress(walkopt_lmpc_workspace *ws) {
     int i, k, nnz = 0;
     for (i = 0; i < WALKOPT_NR; ++i) {
         ws->A_row[2 * i] = nnz;
         for (k = walkopt_A_struct_start[i]; k < walkopt_A_struct_start[i + 1]; ++k) {
+            if (!isfinite(ws->A[k])) return 0;
             if (ws->A[k] != 0.0) {
                 ws->A_col[nnz] = walkopt_A_struct_col[k];
                 ws->A_val[nnz++] = ws->A[k];
@@ -89,6 +91,7 @@ static void compress(walkopt_lmpc_workspace *ws) {
         }
         ws->A_row[2 * i + 1] = nnz;
     }
+    return 1;
 }
 
 /* The tick's parameters, column-major, in the order of walkopt_qp_data's inputs. */
@@ -226,7 +229,7 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
     } else { /* A from CasADi (structural nonzeros), the columns of G formed as needed */
         res[0] = ws->A;
         if (walkopt_qp_matrix(arg, res, ws->casadi_iw, ws->casadi_w, 0) != 0) return WALKOPT_BAD_INPUT;
-        compress(ws);
+        if (!compress(ws)) return WALKOPT_BAD_INPUT;
         qp.G = NULL;
         qp.G_row = qp.G_col = NULL;
         qp.G_val = NULL;
