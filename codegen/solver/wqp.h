@@ -13,8 +13,10 @@
  * steps drop constraints). The working set W is kept as the Cholesky factor R'R = G_WW, updated
  * by one column per addition and by Givens rotations per drop; the primal point is never formed
  * during the iterations: a row's value is a'x = a'x_u + G_(row,W) lambda_W, computed only for the
- * rows looked at. When G is given (the MPC prepares it for each gait phase at generation) an
- * iteration costs O(|W|^2 + m); without it, each added row costs one product by H^-1 and one by A.
+ * rows looked at. When G is given (dense or by sparse rows; the MPC prepares it for each gait
+ * phase at generation) an iteration costs O(|W|^2 + m); without it, each added row costs one
+ * product by H^-1 and one by A. The sparsity of A (sparse rows) and of J (the end of each row)
+ * can be given too.
  * A warm-start list (e.g. the previous tick's active set, shifted by one sample) is tried first,
  * which leaves the method unchanged: any violated constraint may be chosen at each step. At the
  * end the multipliers are recomputed from the final factorisation (one solve with R'R).
