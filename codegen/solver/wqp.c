@@ -68,7 +68,7 @@ static void lay_out(ctx *c, double *d, int *iw) {
 }
 
 /* Four partial sums: independent chains the compiler can pipeline (or vectorise). */
-static double dot(const double *a, const double *b, int n) {
+static inline double dot(const double *a, const double *b, int n) {
     double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
     int i = 0;
     for (; i + 4 <= n; i += 4) {
@@ -82,7 +82,7 @@ static double dot(const double *a, const double *b, int n) {
 }
 
 /* y += alpha x */
-static void axpy(double *restrict y, double alpha, const double *restrict x, int n) {
+static inline void axpy(double *restrict y, double alpha, const double *restrict x, int n) {
     int i = 0;
     for (; i + 4 <= n; i += 4) {
         y[i] += alpha * x[i];
@@ -94,7 +94,7 @@ static void axpy(double *restrict y, double alpha, const double *restrict x, int
 }
 
 /* a_row' v */
-static double row_dot(const wqp_qp *qp, int row, const double *v) {
+static inline double row_dot(const wqp_qp *qp, int row, const double *v) {
     if (qp->A_row != NULL) {
         double s = 0.0;
         int k;
@@ -105,7 +105,7 @@ static double row_dot(const wqp_qp *qp, int row, const double *v) {
 }
 
 /* y += alpha a_row */
-static void row_axpy(const wqp_qp *qp, int row, double alpha, double *y) {
+static inline void row_axpy(const wqp_qp *qp, int row, double alpha, double *y) {
     if (qp->A_row != NULL) {
         int k;
         for (k = qp->A_row[2 * row]; k < qp->A_row[2 * row + 1]; ++k) y[qp->A_col[k]] += alpha * qp->A_val[k];
