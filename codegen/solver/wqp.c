@@ -177,10 +177,10 @@ static int fill_column(const ctx *c, int con, int s) {
     return WQP_SOLVED;
 }
 
-/* a_row'x for the current multipliers (and `up` of the candidate in slot slot[q]). */
-static double row_value(const ctx *c, int row, double up) {
+/* a_row'x for the multipliers of the working set. */
+static double row_value(const ctx *c, int row) {
     const int q = c->w->n_active;
-    double s = c->s0[row] + up * col(c, c->slot[q])[row];
+    double s = c->s0[row];
     int j;
     for (j = 0; j < q; ++j) s += c->lambda[j] * col(c, c->slot[j])[row];
     return s;
@@ -260,7 +260,7 @@ static int add(ctx *c, int p, int equality) {
                 l = j;
             }
         }
-        sp = sg_p * row_value(c, row_p, up) - b_p;
+        sp = sg_p * (row_value(c, row_p) + up * cp[row_p]) - b_p; /* up: p's multiplier so far */
         /* rho2 = 0 when n_p depends on the working set: only a dual step is possible */
         if (q < n && rho2 > 1e-12 * Gpp) {
             t2 = -sp / rho2;
@@ -298,14 +298,14 @@ static int choose(ctx *c, const int *warm, int n_warm, int *next_warm) {
         if (con < 0 || con >= 2 * m || c->inW[con >> 1]) continue;
         b = bound_of(qp, con);
         if (!isfinite(b)) continue;
-        if (sign_of(con) * row_value(c, con >> 1, 0.0) - b < -tol * (1.0 + fabs(b))) return con;
+        if (sign_of(con) * row_value(c, con >> 1) - b < -tol * (1.0 + fabs(b))) return con;
     }
     while (c->next_cand < c->n_cand) { /* the last scan's other violated rows, O(|W|) each */
         double b;
         con = c->cand[c->next_cand++];
         if (c->inW[con >> 1]) continue;
         b = bound_of(qp, con);
-        if (sign_of(con) * row_value(c, con >> 1, 0.0) - b < -tol * (1.0 + fabs(b))) return con;
+        if (sign_of(con) * row_value(c, con >> 1) - b < -tol * (1.0 + fabs(b))) return con;
     }
     c->n_cand = c->next_cand = 0;
     for (i = 0; i < m; ++i) c->ax[i] = c->s0[i];
