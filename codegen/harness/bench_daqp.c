@@ -21,6 +21,18 @@
 #include "api.h"
 #include "utils.h"
 
+/* One tick's record d (sample, g, A, lb, ub) into DAQP's f, A and bounds (infinities clipped). */
+static void load(const double *d, int n, int m, double *f, double *A, double *bl, double *bu) {
+    const double *lb = d + 1 + n + (size_t)m * n, *ub = lb + m;
+    int i;
+    memcpy(f, d + 1, (size_t)n * sizeof(double));
+    memcpy(A, d + 1 + n, (size_t)m * (size_t)n * sizeof(double));
+    for (i = 0; i < m; ++i) {
+        bl[i] = lb[i] < -DAQP_INF ? -DAQP_INF : lb[i];
+        bu[i] = ub[i] > DAQP_INF ? DAQP_INF : ub[i];
+    }
+}
+
 int main(int argc, char **argv) {
     FILE *in, *out;
     int dims[5], n, m, K, cop_rows, rps, repeats, k, rep, i, *sense, *prev, *flags;
@@ -74,13 +86,7 @@ int main(int argc, char **argv) {
     res.x = x;
     res.lam = lam;
     /* set up once with the first tick's data: H factorised here, never again */
-    memcpy(f, data + 1, (size_t)n * sizeof(double));
-    memcpy(A, data + 1 + n, (size_t)m * (size_t)n * sizeof(double));
-    for (i = 0; i < m; ++i) {
-        const double lo = data[1 + n + (size_t)m * n + i], hi = data[1 + n + (size_t)m * n + m + i];
-        bl[i] = lo < -DAQP_INF ? -DAQP_INF : lo;
-        bu[i] = hi > DAQP_INF ? DAQP_INF : hi;
-    }
+    load(data, n, m, f, A, bl, bu);
     if (setup_daqp(&qp, &work, NULL) < 0) return 3;
     for (k = 0; k < K; ++k) best[k] = 1e30;
     for (rep = 0; rep < repeats; ++rep) {
@@ -94,13 +100,7 @@ int main(int argc, char **argv) {
             for (i = 0; i < m; ++i) sense[i] = 0;
             for (i = 0; i + rps < cop_rows; ++i) sense[i] = prev[i + rps];
             for (i = cop_rows; i < m; ++i) sense[i] = prev[i];
-            memcpy(f, d + 1, (size_t)n * sizeof(double));
-            memcpy(A, d + 1 + n, (size_t)m * (size_t)n * sizeof(double));
-            for (i = 0; i < m; ++i) {
-                const double lo = d[1 + n + (size_t)m * n + i], hi = d[1 + n + (size_t)m * n + m + i];
-                bl[i] = lo < -DAQP_INF ? -DAQP_INF : lo;
-                bu[i] = hi > DAQP_INF ? DAQP_INF : hi;
-            }
+            load(d, n, m, f, A, bl, bu);
             t0 = now();
             daqp_update_ldp(DAQP_UPDATE_M + DAQP_UPDATE_v + DAQP_UPDATE_d + DAQP_UPDATE_sense, &work, &qp);
             daqp_solve(&res, &work);
