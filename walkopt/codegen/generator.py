@@ -3,11 +3,11 @@ only a C99 compiler and libm.
 
 - ``walkopt_qp_data.c/.h``: CasADi's code generator applied to the *same* ``casadi.Function`` the
   Python MPC evaluates (:attr:`walkopt.formulation.Formulation.qp`), user constraint sets included;
-  its Hessian output is left out because it is constant: its Cholesky factor L and J = L⁻ᵀ are
-  computed here, once, and written as tables.
+  its Hessian output is left out because it is constant: J = L⁻ᵀ of its Cholesky factor L is
+  computed here, once, and written as a table.
 - ``walkopt_tables.h``: sizes, the gait's support schedule (which footsteps support each sample,
-  lift-off and touchdown samples), the sole, L and J, and the reference footsteps of the
-  configuration (used by ``main.c``).
+  lift-off and touchdown samples), the sole, J, the reference footsteps of the configuration
+  (used by ``main.c``), and per gait phase the dual matrix G = A H⁻¹ Aᵀ of the solver (below).
 - ``walkopt_lmpc.c/.h``, ``wqp.c/.h``, ``main.c``, ``Makefile``, ``CMakeLists.txt``: copied from
   ``codegen/templates`` and ``codegen/solver``. Generated files are never edited by hand.
 """
@@ -26,11 +26,14 @@ from walkopt.formulation import Formulation
 from walkopt.formulation.constraints import ConstraintSet
 from walkopt.formulation.horizon import ParameterSymbols
 from walkopt.gait.feasibility import check_walkable
-from walkopt.gait.schedule import Schedule
+from walkopt.gait.schedule import FeetState, Schedule
 
 # The C templates, solver core and harnesses: the top-level codegen/ folder, reached through the
 # link walkopt/codegen/sources in a checkout and copied there in the wheel.
 ROOT = Path(__file__).parent / "sources"
+# Above this many nonzeros of G in all (a double and an int each), the per-phase tables are left
+# out (the solver then forms the columns of G it needs at run time).
+MAX_GRAM_NONZEROS = 1_000_000
 TEMPLATES = ("walkopt_lmpc.h", "walkopt_lmpc.c", "main.c", "Makefile", "CMakeLists.txt")
 
 
@@ -73,21 +76,25 @@ def generate(
     t, N, m, V = schedule.timing, f.N, f.m, len(f.sole.offsets)
     shapes = ParameterSymbols.shapes(N, m, V)
 
-    # The QP data without H: g, and A transposed (so that the dense column-major output is A
-    # row-major, as wqp reads it), lba, uba.
+    # The QP data without H: g, lba, uba; and apart (needed only when no phase table serves) A's
+    # structural nonzeros, by rows: the sparse output of Aᵀ, whose column-compressed storage is
+    # A's rows (CSR, the pattern written as a table).
     inputs = [ca.SX.sym(k, *s) for k, s in shapes.items()]
     g, A, lba, uba = (f.qp(*inputs)[i] for i in (1, 2, 3, 4))
     data = ca.Function(
         "walkopt_qp_data",
         inputs,
-        [ca.densify(g), ca.densify(A.T), ca.densify(lba), ca.densify(uba)],
+        [ca.densify(g), ca.densify(lba), ca.densify(uba)],
         list(shapes),
-        ["g", "At", "lba", "uba"],
+        ["g", "lba", "uba"],
     )
+    matrix = ca.Function("walkopt_qp_matrix", inputs, [A.T], list(shapes), ["At"])
+    pattern = A.T.sparsity()
     gen = ca.CodeGenerator(
         "walkopt_qp_data.c", {"with_header": True, "casadi_int": "long long int"}
     )
     gen.add(data)
+    gen.add(matrix)
     gen.generate(str(out) + "/")
     source = out / "walkopt_qp_data.c"
     source.write_text(
@@ -99,12 +106,15 @@ def generate(
     # Constant Hessian: factorise once.
     values = schedule.parameters(0, *schedule.initial_state())
     H = np.array(f.qp(**values)["H"])
-    L = np.linalg.cholesky(H)
-    J = np.linalg.inv(L).T
+    J = np.linalg.inv(np.linalg.cholesky(H)).T
     starts, offset = [], 0
     for s in shapes.values():
         starts.append(offset)
         offset += s[0] * s[1]
+    key, key_index, phase_of, grams, matrices = _phases(schedule, list(shapes), inputs, A, J)
+    g_row, g_col, g_val = _sparse_rows(grams)
+    scales = [1 / np.sqrt(np.where(G.diagonal() > 0, G.diagonal(), 1.0)) for G in grams]
+    a_row, a_col, a_val = _sparse_rows(matrices)
     support = np.full((t.end_sample + N + 1, 2), -1, dtype=int)
     for s in range(t.end_sample + N + 1):
         feet = t.support(s).footsteps
@@ -125,10 +135,13 @@ def generate(
         "WALKOPT_N_REFERENCE": len(ref),
         "WALKOPT_COP_ROWS": n_rows_cop,
         "WALKOPT_ROWS_PER_SAMPLE": f.sole.n_rows,
-        "WALKOPT_CASADI_ARG": data.sz_arg(),
-        "WALKOPT_CASADI_RES": data.sz_res(),
-        "WALKOPT_CASADI_IW": data.sz_iw(),
-        "WALKOPT_CASADI_W": data.sz_w(),
+        "WALKOPT_A_NNZ": pattern.nnz(),
+        "WALKOPT_CASADI_ARG": max(data.sz_arg(), matrix.sz_arg()),
+        "WALKOPT_CASADI_RES": max(data.sz_res(), matrix.sz_res()),
+        "WALKOPT_CASADI_IW": max(data.sz_iw(), matrix.sz_iw()),
+        "WALKOPT_CASADI_W": max(data.sz_w(), matrix.sz_w()),
+        "WALKOPT_N_KEY": len(key_index),
+        "WALKOPT_N_PHASES": len(grams),
     }
     floats = {
         "WALKOPT_T": t.T,
@@ -144,8 +157,28 @@ def generate(
         *(f"#define {k} {v!r}" for k, v in floats.items()),
         *(f"#define WALKOPT_P_{k.upper()} {s}" for k, s in zip(shapes, starts, strict=True)),
         _array("walkopt_param_start", np.array(starts), "int"),
-        _array("walkopt_L", L),
-        _array("walkopt_Jinit", J),
+        "/* J = L^-T (H = L L', upper triangular) and the end of each of its rows' nonzeros */",
+        _array("walkopt_J", J),
+        _array("walkopt_J_end", np.array([np.flatnonzero(row)[-1] + 1 for row in J]), "int"),
+        "/* per gait phase: the parameter entries A depends on (indices into the parameter vector),",
+        " * their values when the phase's A and G = A H^-1 A' were computed, and the phase of each",
+        " * sample (-1: none) */",
+        _array("walkopt_key_index", np.array(key_index or [0]), "int"),
+        _array("walkopt_phase_key", np.array(key) if len(key) else np.zeros(1)),
+        _array("walkopt_phase_of", np.array(phase_of), "int"),
+        "/* per phase, G by sparse rows (identical rows stored once): row i's nonzeros are",
+        " * entries walkopt_G_row[phase][2i] .. [2i+1]-1 of the col/val arrays; the weights",
+        " * 1/sqrt(G_ii) of the rows' violations; A by sparse rows alike */",
+        _array("walkopt_G_row", np.array(g_row) if g_row else np.zeros((1, 1)), "int", rows=True),
+        _array("walkopt_G_col", np.array(g_col or [0]), "int"),
+        _array("walkopt_G_val", np.array(g_val or [0.0])),
+        _array("walkopt_row_scale", np.array(scales) if scales else np.zeros((1, 1)), rows=True),
+        _array("walkopt_A_row", np.array(a_row) if a_row else np.zeros((1, 1)), "int", rows=True),
+        _array("walkopt_A_col", np.array(a_col or [0]), "int"),
+        _array("walkopt_A_val", np.array(a_val or [0.0])),
+        "/* the structural nonzeros of A by row (CSR), as walkopt_qp_matrix writes them */",
+        _array("walkopt_A_struct_start", np.array(pattern.colind()), "int"),
+        _array("walkopt_A_struct_col", np.array(pattern.row() or [0]), "int"),
         _array("walkopt_sole_normals", f.sole.normals),
         _array("walkopt_sole_offsets", f.sole.offsets),
         "/* footsteps supporting sample s (the second is -1 in single support) */",
@@ -165,3 +198,57 @@ def generate(
     for name in ("wqp.c", "wqp.h"):
         shutil.copy(ROOT / "solver" / name, out / name)
     return out
+
+
+def _phases(
+    schedule: Schedule, names: list[str], inputs: list, A: ca.SX, J: np.ndarray
+) -> tuple[list[float], list[int], list[int], list[np.ndarray], list[np.ndarray]]:
+    """The constraint matrix A depends on a few parameters only (support weights, yaws, sides):
+    their indices in the parameter vector, and for each sample of the walk with the
+    configuration's reference footsteps their values (the phase's key), A and G = A H⁻¹ Aᵀ, one
+    per distinct key. The C code uses a phase's A and G only when the tick's key equals it
+    exactly (A is then the tick's matrix, as CasADi evaluates it)."""
+    t = schedule.timing
+    p = ca.vertcat(*(ca.vec(s) for s in inputs))
+    key_index = sorted(set(ca.jacobian(ca.vec(A), p).sparsity().get_col()))
+    matrix = ca.Function("A", inputs, [A])
+    ref = schedule.reference
+    keys: dict[bytes, int] = {}
+    key, phase_of, grams, matrices = [], [], [], []
+    com, _ = schedule.initial_state()
+    for k in range(t.end_sample):
+        c = t.known(k)
+        feet = FeetState(ref.positions[: c + 1].copy(), ref.theta[: c + 1].copy(), ref.positions[c])
+        values = schedule.parameters(k, com, feet)
+        vec = np.concatenate([np.asarray(values[n], dtype=float).ravel(order="F") for n in names])
+        kv = vec[key_index]
+        if kv.tobytes() not in keys:
+            keys[kv.tobytes()] = len(grams)
+            Ak = np.array(matrix(*(values[n] for n in names)))
+            M = Ak @ J  # A L⁻ᵀ: G = M Mᵀ = A H⁻¹ Aᵀ
+            G = M @ M.T
+            grams.append((G + G.T) / 2)
+            matrices.append(Ak)
+            key.extend(kv.tolist())
+        phase_of.append(keys[kv.tobytes()])
+    if sum(int((g != 0).sum()) for g in grams) > MAX_GRAM_NONZEROS:
+        return [], key_index, [-1] * t.end_sample, [], []
+    return key, key_index, phase_of, grams, matrices
+
+
+def _sparse_rows(matrices: list[np.ndarray]) -> tuple[list[list[int]], list[int], list[float]]:
+    """The matrices by sparse rows, each distinct row stored once: per matrix (start, end) of each
+    row's nonzeros in the shared column and value lists."""
+    rows, cols, vals, stored = [], [], [], {}
+    for M in matrices:
+        pairs = []
+        for row in M:
+            nz = np.flatnonzero(row)
+            k = (nz.tobytes(), row[nz].tobytes())
+            if k not in stored:
+                stored[k] = (len(cols), len(cols) + len(nz))
+                cols.extend(nz.tolist())
+                vals.extend(row[nz].tolist())
+            pairs.extend(stored[k])
+        rows.append(pairs)
+    return rows, cols, vals
