@@ -7,7 +7,7 @@ import sys
 
 def test_bench_cli(tmp_path):
     out = subprocess.run(
-        [sys.executable, "-m", "walkopt", "bench", "--repeats", "1", "--horizons", "15", "--c-repeats", "2", "--json", str(tmp_path / "b.json")],
+        [sys.executable, "-m", "walkopt", "bench", "--repeats", "1", "--horizons", "15", "--c-repeats", "2", "--rounds", "1", "--json", str(tmp_path / "b.json")],
         capture_output=True, text=True, timeout=900,
     )  # fmt: skip
     assert out.returncode == 0, out.stderr
@@ -19,5 +19,6 @@ def test_bench_cli(tmp_path):
     assert b["nonlinear"]["sqp"]["ticks"] == 333 and b["nonlinear"]["ipopt"]["median_ms"] > 0
     assert "Polishing" not in out.stdout
     c = b["c"]["horizons"]["15"]
-    assert c["failures"] == 0 and c["max_diff_to_casadi"] < 1e-8 and c["median_us"] > 0
-    assert "daqp warm shifted (C time)" in b["peers"]
+    assert c["ours_failures"] == 0 and c["ours_max_diff_to_qpoases"] < 1e-8
+    assert c["daqp_max_diff_to_qpoases"] < 1e-6 and c["ours_median_us"] > 0 < c["daqp_median_us"]
+    assert set(b["peers"]) == {"quadprog (python call)"}

@@ -234,8 +234,15 @@ def test_infeasible_is_reported_with_a_defined_command():
     mpc = CMPC(Params(), [impossible])
     com, feet = mpc.initial_state()
     status, u, fallback = mpc.step(0, com, feet)
-    assert status == 1 and fallback == 1 and np.all(np.isfinite(u))
+    assert status == 1 and fallback == 2 and np.all(np.isfinite(u))  # WALKOPT_FALLBACK_REFERENCE
     assert np.all(u[: mpc.formulation.N] == 0)  # no previous plan: zero jerk, reference steps
+    mpc.reset()
+    plan = mpc.solve(0, com, feet)  # the C's fallback is the plan's, reported once
+    assert (
+        not plan.success
+        and plan.status == "infeasible; fallback (C): zero jerk, reference footsteps"
+    )
+    assert np.array_equal(plan.decision, u)
 
 
 def test_two_workspaces_are_independent():

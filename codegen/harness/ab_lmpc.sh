@@ -2,7 +2,7 @@
 # A/B timing of generated directories (e.g. copies of one directory with wqp.c/h before and after a
 # change): builds codegen/harness/bench_lmpc.c in each DIR (the binary goes into DIR: pass copies),
 # then runs them alternately for ROUNDS rounds on one core; prints each DIR's median/p99 [ns] per
-# round. TICKS: a ticks file of run_bench.py (write_inputs).
+# round. TICKS: a ticks file as walkopt/analysis/bench/c_mpc.py writes it (_write_inputs).
 # usage: ab_lmpc.sh TICKS ROUNDS "CFLAGS" DIR1 DIR2 ...
 set -e
 ticks=$1; rounds=$2; flags=$3; shift 3

@@ -1,5 +1,5 @@
 """How exactly H⁻¹ products can be formed on the worst-conditioned ticks (N = 60: cond(H) = 1e6,
-|g| up to 1e6): for each tick of the recorded sequence (``run_bench.py``'s cache), the solution of
+|g| up to 1e6): for each tick of the recorded sequence (recorded by ``walkopt.analysis.bench.recording``, cached), the solution of
 the KKT system of its final active set, refined in extended precision, against x computed as wqp
 does (x_u = -H⁻¹g, λ from G_WW, x = x_u + H⁻¹ N_Wᵀ λ) with H⁻¹ b formed three ways: an explicit H⁻¹,
 two triangular solves with L, and J (Jᵀ b) with J = L⁻ᵀ; qpOASES's solution beside them.
@@ -14,10 +14,43 @@ import sys
 import tempfile
 from pathlib import Path
 
+from dataclasses import replace
+
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from run_bench import record  # noqa: E402
+
+
+def record(cache: Path, N: int) -> dict:
+    """The closed-loop ticks of the paper's scenarios at horizon N (cached)."""
+    path = cache / f"ticks-N{N}.npz"
+    if not path.exists():
+        from walkopt.analysis.bench.recording import record_ticks
+        from walkopt.config import Params
+
+        p = Params()
+        rec = record_ticks(replace(p, gait=replace(p.gait, horizon=N)))
+        f = rec.mpc.formulation
+        landed = [t[4] for t in rec.ticks]
+        np.savez(
+            path,
+            reference=rec.reference,
+            sample=np.array([t[0] for t in rec.ticks]),
+            com_x=np.array([t[1] for t in rec.ticks]),
+            com_y=np.array([t[2] for t in rec.ticks]),
+            swing=np.array([t[3] for t in rec.ticks]),
+            n_landed=np.array([len(x) for x in landed]),
+            landed=np.concatenate(landed),
+            solutions=np.array(rec.solutions),
+            H=np.array(rec.qps[0]["H"]),
+            g=np.array([np.ravel(q["g"]) for q in rec.qps]),
+            A=np.array([np.array(q["A"]) for q in rec.qps]),
+            lba=np.array([np.ravel(q["lba"]) for q in rec.qps]),
+            uba=np.array([np.ravel(q["uba"]) for q in rec.qps]),
+            cop_rows=f.rows["cop"].stop,
+            rows_per_sample=f.sole.n_rows,
+        )
+    return dict(np.load(path))
+
 
 
 def main() -> None:

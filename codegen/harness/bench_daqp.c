@@ -1,6 +1,6 @@
 /*
  * Timing harness of DAQP (the peer of wqp; its source is fetched by pip at bench time, never kept
- * in this repository: see codegen/harness/run_bench.py). Same QP sequence and the same warm start
+ * in this repository: see walkopt/analysis/bench/c_mpc.py). Same QP sequence and the same warm start
  * as the generated MPC: DAQP's workspace is set up once (H factorised once), and per tick only f,
  * A and the bounds are updated (daqp_update_ldp) and the QP solved (daqp_solve), from the previous
  * tick's working set with the CoP rows shifted one sample earlier (DAQP's `sense`). The time per

@@ -164,7 +164,8 @@ static void parameters(const walkopt_lmpc_input *in, double *p) {
 
 /* The defined command when the QP fails: the last solution shifted to this tick (jerks by the
  * samples elapsed, footsteps by the steps landed), or zero jerk and the reference footsteps. */
-static void fallback(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in, double *u) {
+/* The defined command of a failed solve; returns its kind (WALKOPT_FALLBACK_*). */
+static int fallback(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in, double *u) {
     const int dk = in->sample - ws->last_sample, dc = in->n_landed - ws->last_landed;
     int i, block, start = 0;
     const int sizes[4] = {WALKOPT_N, WALKOPT_M, WALKOPT_N, WALKOPT_M};
@@ -175,7 +176,7 @@ static void fallback(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in, d
             u[WALKOPT_N + i] = r[0];
             u[2 * WALKOPT_N + WALKOPT_M + i] = r[1];
         }
-        return;
+        return WALKOPT_FALLBACK_REFERENCE;
     }
     for (block = 0; block < 4; ++block) {
         const int n = sizes[block], shift = (block % 2 == 0) ? dk : dc;
@@ -185,6 +186,7 @@ static void fallback(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in, d
         }
         start += n;
     }
+    return WALKOPT_FALLBACK_SHIFTED;
 }
 
 int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
@@ -192,7 +194,7 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
     const double *arg[WALKOPT_CASADI_ARG + 1];
     double *res[WALKOPT_CASADI_RES + 1];
     wqp_qp qp;
-    int status, i, phase;
+    int status, i, phase, kind = WALKOPT_FALLBACK_NONE;
     if (ws == NULL || in == NULL || out == NULL || in->footsteps == NULL || in->reference == NULL)
         return WALKOPT_BAD_INPUT;
     if (in->sample < 0 || in->sample >= WALKOPT_TICKS) return WALKOPT_BAD_INPUT;
@@ -242,7 +244,7 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
     status = wqp_solve(&qp, &ws->qp, ws->qp_doubles, ws->qp_ints, ws->warm, ws->n_warm, ws->u);
     if (status == WQP_BAD_INPUT) return WALKOPT_BAD_INPUT; /* NaN from the data: out untouched */
     if (status != WQP_SOLVED) {
-        fallback(ws, in, ws->u);
+        kind = fallback(ws, in, ws->u);
     } else {
         /* next warm start: this active set, the CoP rows moved one sample earlier */
         const int *active = wqp_active(ws->qp_ints);
@@ -261,7 +263,7 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
     }
     for (i = 0; i < WALKOPT_NV; ++i) out->u[i] = ws->u[i];
     out->iterations = ws->qp.iterations;
-    out->fallback = status != WQP_SOLVED;
+    out->fallback = kind;
     out->jerk[0] = out->u[0];
     out->jerk[1] = out->u[WALKOPT_N + WALKOPT_M];
     for (i = 0; i < WALKOPT_M; ++i) {

@@ -29,6 +29,11 @@ extern "C" {
 #define WALKOPT_OK 0          /* solved */
 #define WALKOPT_INFEASIBLE 1  /* the QP has no solution: out holds the fallback */
 #define WALKOPT_MAX_ITER 2    /* iteration limit: out holds the fallback */
+
+/* out->fallback: the command out holds */
+#define WALKOPT_FALLBACK_NONE 0       /* the solution of this tick */
+#define WALKOPT_FALLBACK_SHIFTED 1    /* the last solved plan shifted to this sample */
+#define WALKOPT_FALLBACK_REFERENCE 2  /* zero jerk and the reference footsteps (no plan to shift) */
 #define WALKOPT_BAD_INPUT 3   /* a null pointer, NaN/inf, a sample outside the walk, ...: nothing
                                  in out is written */
 
@@ -52,7 +57,7 @@ typedef struct {
     double footsteps[WALKOPT_M][2];   /* planned footsteps F_{c+1} ... F_{c+M} [m] */
     double u[WALKOPT_NV];             /* the whole solution (X''', X^f, Y''', Y^f) */
     int iterations;                   /* QP iterations */
-    int fallback;                     /* 1 when out holds the previous plan shifted (or rest) */
+    int fallback;                     /* WALKOPT_FALLBACK_*: what out holds after a failure */
 } walkopt_lmpc_output;
 
 typedef struct {
@@ -77,7 +82,8 @@ typedef struct {
 int walkopt_lmpc_init(walkopt_lmpc_workspace *ws);
 
 /* One tick. On WALKOPT_INFEASIBLE / WALKOPT_MAX_ITER, out holds a defined command: the last
- * solution shifted to this sample (or zero jerk and the reference footsteps) and out->fallback = 1. */
+ * solution shifted to this sample (out->fallback = WALKOPT_FALLBACK_SHIFTED) or, with none, zero jerk
+ * and the reference footsteps (WALKOPT_FALLBACK_REFERENCE). */
 int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
                       walkopt_lmpc_output *out);
 

@@ -134,14 +134,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
     result["nonlinear"] = run_nonlinear_bench(progress)
     print(nonlinear_table(result["nonlinear"]))
     horizons = tuple(args.horizons)
-    progress("generated C MPC in a C loop, and DAQP / quadprog on the same QPs:")
-    # The peers are timed right after our N = 15 (the QPs they share), before the larger builds.
-    first, rest = horizons[:1], horizons[1:]
-    result["c"] = run_c_bench(_params(args), first, args.c_repeats, args.cflags, progress)
+    progress("generated C MPC against DAQP's C API (interleaved rounds, one core), quadprog:")
     result["peers"] = run_python_peers(recording)
-    if rest:
-        more = run_c_bench(_params(args), rest, args.c_repeats, args.cflags, progress)
-        result["c"]["horizons"].update(more["horizons"])
+    result["c"] = run_c_bench(_params(args), horizons, args.c_repeats, args.cflags, args.rounds,
+                              args.core, baselines=args.c_baseline, progress=progress,
+                              recording=recording)  # fmt: skip
     print(c_table(result["c"], result["peers"]))
     if args.plot:
         print(f"wrote {plot_horizons(result['c'], args.plot)}")
@@ -383,6 +380,17 @@ def build_parser() -> argparse.ArgumentParser:
         "--c-repeats", type=int_in(1, 100000), default=20, help="replays of the tick sequence in C"
     )
     p.add_argument("--cflags", default="-std=c99 -O2", help="compiler flags of the timed C code")
+    p.add_argument(
+        "--rounds", type=int_in(1, 100), default=5, help="interleaved rounds of the C programs"
+    )
+    p.add_argument("--core", type=int_in(0, 1023), default=1, help="the core the C programs run on")
+    p.add_argument(
+        "--c-baseline",
+        type=Path,
+        action="append",
+        default=[],
+        help="a generated C MPC folder of another version, timed in the same rounds (repeatable)",
+    )
     p.add_argument(
         "--plot", type=output_file(".png"), default=None, help="PNG of the C time against N"
     )

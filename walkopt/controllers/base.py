@@ -94,11 +94,14 @@ class MPCBase:
         success: bool,
         status: str,
         start: float,
+        *,
+        fallback_applied: bool = False,
     ) -> Plan:
-        """The Plan of solution ``w`` (or of the fallback when the solver failed)."""
+        """The Plan of solution ``w`` (or of the fallback when the solver failed, unless the solver
+        applied its own: ``fallback_applied``, then ``w`` is that command)."""
         if success:
             self._last = (k, c, w)
-        else:
+        elif not fallback_applied:
             w, how = self.fallback(k, c, values)
             status = f"{status}; fallback: {how}"
         out = {n: np.array(v) for n, v in self.formulation.predict(u=w, **values).items()}

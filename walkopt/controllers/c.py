@@ -24,6 +24,13 @@ from walkopt.gait.schedule import FeetState
 from walkopt.model.dynamics import CoMState
 from walkopt.solvers.status import status_text
 
+# out->fallback of walkopt_lmpc_step (WALKOPT_FALLBACK_* in walkopt_lmpc.h)
+FALLBACKS = {
+    0: "",
+    1: "; fallback (C): the last solved plan shifted",
+    2: "; fallback (C): zero jerk, reference footsteps",
+}
+
 
 class CMPC(MPCBase):
     """The linear MPC (adaptive footsteps) solved by the generated C code."""
@@ -95,6 +102,8 @@ class CMPC(MPCBase):
         start = time.perf_counter()
         status, u, fallback = self.step(k, state, feet)
         values = self.schedule.parameters(k, state, feet)
-        text = status_text(status) + ("; fallback: C plan shifted" if fallback else "")
-        plan = self.make_plan(k, len(feet.positions) - 1, values, u, status == 0, text, start)
-        return plan
+        text = status_text(status) + FALLBACKS.get(fallback, f"; fallback: C kind {fallback}")
+        # The C applied its own fallback (the one a robot running the C gets): no second one here.
+        return self.make_plan(
+            k, len(feet.positions) - 1, values, u, status == 0, text, start, fallback_applied=True
+        )

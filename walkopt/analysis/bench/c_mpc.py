@@ -1,10 +1,34 @@
-"""The generated C MPC timed in a C loop (assembly + solve per tick) for each horizon N."""
+"""The generated C MPC against DAQP from its C API, on the same recorded ticks, interleaved on one
+pinned core, the same compiler flags for both.
+
+For each horizon N the paper's three scenarios are recorded once in closed loop through the Python
+MPC (:func:`~walkopt.analysis.bench.recording.record_ticks`); then, in each of ``rounds`` rounds
+(the order alternating), C programs replay the whole sequence, each tick timed as the best of
+``repeats`` replays:
+
+- ``bench_lmpc`` (``codegen/harness/bench_lmpc.c``): ``walkopt_lmpc_step`` per tick, QP data
+  assembly + solve, warm start and workspace carried from tick to tick as in a control loop;
+- ``bench_daqp`` (``codegen/harness/bench_daqp.c``): DAQP from its C API at its best documented
+  mode: workspace set up once (H factorised once), per tick f, A and the bounds updated and solved
+  from the previous working set shifted one sample: solve only, the QP data given;
+- optionally ``baseline``: another version's generated directory (e.g. before a change), timed
+  for the horizon it was generated for.
+
+DAQP is fetched by pip into ``cache`` (``pip download daqp==0.11.0 --no-binary :all:``) and built
+there; its source is never kept in the repository. Both programs' solutions are checked against the
+Python MPC's (qpOASES). Ratios are taken within a round; the figures are medians over rounds.
+"""
 
 from __future__ import annotations
 
+import hashlib
+import os
+import shutil
 import subprocess
+import sys
+import tarfile
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
 
@@ -14,102 +38,209 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from walkopt.analysis.bench.recording import record_ticks  # noqa: E402
-from walkopt.codegen.build import build  # noqa: E402
-from walkopt.codegen.generator import ROOT  # noqa: E402
+from walkopt.analysis.bench.recording import Recording, record_ticks  # noqa: E402
+from walkopt.codegen.generator import ROOT, generate  # noqa: E402
 from walkopt.config import Params  # noqa: E402
+from walkopt.exceptions import ConfigError, WalkoptError  # noqa: E402
+
+HARNESS = ROOT / "harness"
+DAQP_VERSION = "0.11.0"
 
 
-def _write_ticks(path: Path, reference: np.ndarray, ticks: list[tuple]) -> None:
-    parts = [
-        np.array([len(reference), len(ticks)], dtype=np.int32).tobytes(),
-        reference.astype(float).tobytes(),
-    ]
-    for k, x, y, swing, landed in ticks:
+def default_cache() -> Path:
+    """Where DAQP's sources and the bench builds are kept between runs."""
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "walkopt" / "bench"
+
+
+def fetch_daqp(cache: Path) -> Path:
+    """DAQP's C sources (csrc) from its sdist, downloaded by pip into ``cache``."""
+    src = cache / f"daqp-{DAQP_VERSION}" / "csrc"
+    if not src.is_dir():
+        r = subprocess.run([sys.executable, "-m", "pip", "download", f"daqp=={DAQP_VERSION}",
+                            "--no-binary", ":all:", "--no-deps", "-d", str(cache)],
+                           capture_output=True, text=True)  # fmt: skip
+        if r.returncode != 0:
+            raise WalkoptError(
+                f"pip could not fetch daqp=={DAQP_VERSION}'s sources: {r.stderr[-200:]}"
+            )
+        with tarfile.open(cache / f"daqp-{DAQP_VERSION}.tar.gz") as tar:
+            tar.extractall(cache, filter="data")
+    return src
+
+
+def _write_inputs(rec: Recording, ticks: Path, qps: Path) -> None:
+    """The harnesses' input files: the MPC's per-tick inputs, and the QPs for DAQP."""
+    parts = [np.array([len(rec.reference), len(rec.ticks)], dtype=np.int32).tobytes(),
+             rec.reference.astype(float).tobytes()]  # fmt: skip
+    for k, x, y, swing, landed in rec.ticks:
         parts.append(np.array([k, len(landed)], dtype=np.int32).tobytes())
         parts.append(np.concatenate([x, y, swing, landed.ravel()]).astype(float).tobytes())
-    path.write_bytes(b"".join(parts))
+    ticks.write_bytes(b"".join(parts))
+    f = rec.mpc.formulation
+    A0 = np.array(rec.qps[0]["A"])
+    header = [A0.shape[1], A0.shape[0], len(rec.qps), f.rows["cop"].stop, f.sole.n_rows]
+    parts = [np.array(header, dtype=np.int32).tobytes(), np.array(rec.qps[0]["H"]).tobytes()]
+    for (k, *_), q in zip(rec.ticks, rec.qps, strict=True):
+        row = [[float(k)], np.ravel(q["g"]), np.array(q["A"]).ravel(), np.ravel(q["lba"]),
+               np.ravel(q["uba"])]  # fmt: skip
+        parts.append(np.concatenate(row).astype(float).tobytes())
+    qps.write_bytes(b"".join(parts))
+
+
+def _compile(
+    out: Path, main: Path, sources: Sequence[Path], includes: Sequence[Path], flags: str
+) -> Path:
+    r = subprocess.run(["cc", *flags.split(), *(f"-I{i}" for i in includes), str(main),
+                        *map(str, sources), "-o", str(out), "-lm"], capture_output=True, text=True)  # fmt: skip
+    if r.returncode != 0:
+        raise WalkoptError(f"cc failed on {main.name}: {r.stderr.strip()[-300:]}")
+    return out
+
+
+def _bench_lmpc(directory: Path, exe: Path, flags: str) -> Path:
+    srcs = [directory / f for f in ("walkopt_lmpc.c", "walkopt_qp_data.c", "wqp.c")]
+    return _compile(exe, HARNESS / "bench_lmpc.c", srcs, [directory, HARNESS], flags)
+
+
+def _run(cmd: list[str], core: int | None) -> dict[str, float]:
+    """One replay of the sequence: median, p99 and max per tick [µs]."""
+    pin = ["taskset", "-c", str(core)] if core is not None and shutil.which("taskset") else []
+    r = subprocess.run([*pin, *cmd], capture_output=True, text=True, check=True)
+    words = r.stdout.split()
+    return {
+        k.replace("_ns", "_us"): float(v) / 1e3
+        for k, v in zip(words[::2], words[1::2], strict=True)
+    }
 
 
 def run_c_bench(
     params: Params | None = None,
-    horizons: tuple[int, ...] = (15, 30, 60, 100),
+    horizons: Sequence[int] = (15, 30, 60, 100),
     repeats: int = 20,
     flags: str = "-std=c99 -O2",
+    rounds: int = 5,
+    core: int | None = 1,
+    cache: Path | None = None,
+    baselines: Sequence[Path] = (),
     progress: Callable[[str], None] = print,
+    recording: Recording | None = None,
 ) -> dict:
-    """The generated C MPC timed in a C loop (assembly + solve per tick) on the paper's three
-    scenarios, for each horizon N; N = 15 is checked against the CasADi solutions."""
+    """Per horizon N: ours (``walkopt_lmpc_step``) and DAQP warm, median / p99 per tick [µs], their
+    ratios (medians over rounds of the per-round ratios), failures and the largest difference of
+    each from the Python MPC's solutions. ``recording`` (at the horizon of ``params``) is reused."""
     params = params or Params()
-    rows = {}
-    for N in horizons:
-        p = replace(params, gait=replace(params.gait, horizon=N))
-        progress(f"  C MPC, N = {N}: generating and compiling ...")
-        lib = build(p, flags=flags + " -Wall -Wextra -pedantic")
-        directory = lib.parent
-        exe = directory / "bench_lmpc"
-        subprocess.run(["cc", *flags.split(), f"-I{directory}", f"-I{ROOT / 'harness'}", str(ROOT / "harness" / "bench_lmpc.c"),
-                        *(str(directory / f) for f in ("walkopt_lmpc.c", "walkopt_qp_data.c", "wqp.c")),
-                        "-o", str(exe), "-lm"], check=True, capture_output=True)  # fmt: skip
-        rec = record_ticks(p)
-        reference, ticks, solutions = rec.reference, rec.ticks, rec.solutions
-        with tempfile.TemporaryDirectory() as tmp:
-            inp, outp = Path(tmp) / "ticks.bin", Path(tmp) / "out.bin"
-            _write_ticks(inp, reference, ticks)
-            r = subprocess.run(
-                [str(exe), str(inp), str(repeats), str(outp)],
-                capture_output=True,
-                text=True,
-                check=True,
-            )
-            nv = len(solutions[0])
-            rec = np.frombuffer(
-                outp.read_bytes(), dtype=np.dtype([("s", np.int32), ("u", np.float64, (nv,))])
-            )
-        stats = dict(zip(r.stdout.split()[::2], map(float, r.stdout.split()[1::2]), strict=True))
-        rows[N] = {
-            "ticks": len(ticks),
-            "median_us": stats["median_ns"] / 1e3,
-            "p99_us": stats["p99_ns"] / 1e3,
-            "max_us": stats["max_ns"] / 1e3,
-            "failures": int((rec["s"] != 0).sum()),
-            "max_diff_to_casadi": float(np.abs(rec["u"] - np.array(solutions)).max()),
-        }
-        progress(
-            f"  C MPC, N = {N}: median {rows[N]['median_us']:.1f} us, p99 {rows[N]['p99_us']:.1f} us"
+    if core is not None and core not in os.sched_getaffinity(0):
+        raise ConfigError(
+            "--core", core, f"one of this process's cores {sorted(os.sched_getaffinity(0))}"
         )
-    return {"horizons": rows, "flags": flags}
+    cache = cache or default_cache()
+    cache.mkdir(parents=True, exist_ok=True)
+    daqp_src = fetch_daqp(cache)
+    tag = hashlib.sha256(flags.encode()).hexdigest()[:8]
+    daqp = cache / f"bench_daqp-{DAQP_VERSION}-{tag}"
+    if not daqp.exists():
+        srcs = sorted((daqp_src / "src").glob("*.c"))
+        _compile(daqp, HARNESS / "bench_daqp.c", srcs, [daqp_src / "include", HARNESS], flags)
+    by_horizon = {}  # N -> a generated folder of another version
+    for folder in baselines:
+        tables = (folder / "walkopt_tables.h").read_text()
+        by_horizon[int(tables.split("#define WALKOPT_N ")[1].split()[0])] = folder
+    rows: dict[int, dict] = {}
+    with tempfile.TemporaryDirectory(prefix="walkopt-bench-") as tmp:
+        tmp = Path(tmp)
+        for N in horizons:
+            p = replace(params, gait=replace(params.gait, horizon=N))
+            progress(f"  C MPC, N = {N}: recording, generating and compiling ...")
+            rec = (
+                recording
+                if recording is not None and recording.mpc.formulation.N == N
+                else record_ticks(p)
+            )
+            generate(tmp / f"gen{N}", p)
+            ours = _bench_lmpc(tmp / f"gen{N}", tmp / f"bench_lmpc{N}", flags)
+            ticks, qps = tmp / f"ticks{N}.bin", tmp / f"qps{N}.bin"
+            _write_inputs(rec, ticks, qps)
+            progs = {"ours": [str(ours), str(ticks), str(repeats), str(tmp / "o_ours")],
+                     "daqp": [str(daqp), str(qps), str(repeats), str(tmp / "o_daqp")]}  # fmt: skip
+            if N in by_horizon:
+                exe = _bench_lmpc(by_horizon[N], tmp / f"bench_baseline{N}", flags)
+                progs["baseline"] = [str(exe), str(ticks), str(repeats), str(tmp / "o_base")]
+            per_round = []
+            for r in range(rounds):
+                order = list(progs) if r % 2 == 0 else list(progs)[::-1]
+                per_round.append({name: _run(progs[name], core) for name in order})
+                progress(f"  C MPC, N = {N}: round {r + 1}/{rounds}")
+            nv = len(rec.solutions[0])
+            dtype = np.dtype([("s", np.int32), ("u", np.float64, (nv,))])
+            reference = np.array(rec.solutions)
+            out = {"ticks": len(rec.ticks)}
+            for name in progs:
+                res = np.frombuffer(
+                    (tmp / f"o_{'base' if name == 'baseline' else name}").read_bytes(), dtype
+                )
+                for key in ("median_us", "p99_us", "max_us"):
+                    out[f"{name}_{key}"] = float(np.median([x[name][key] for x in per_round]))
+                out[f"{name}_failures"] = int((res["s"] != 0).sum())
+                out[f"{name}_max_diff_to_qpoases"] = float(np.abs(res["u"] - reference).max())
+                if name != "ours":
+                    for key in ("median_us", "p99_us"):
+                        ratios = [x[name][key] / x["ours"][key] for x in per_round]
+                        out[f"{name}_over_ours_{key.split('_')[0]}"] = float(np.median(ratios))
+            rows[N] = out
+            progress(f"  C MPC, N = {N}: {_line(N, out)}")
+    return {"flags": flags, "rounds": rounds, "repeats": repeats, "core": core, "horizons": rows}
 
 
-def c_table(c: dict, peers: dict) -> str:
-    """Markdown: our C loop per horizon, and each peer's time as a ratio of ours at N = 15."""
-    lines = ["| generated C MPC (C loop, assembly + solve) | ticks | median [us] | p99 [us] | max [us] | failures | max diff to CasADi |",
-             "|---|---|---|---|---|---|---|"]  # fmt: skip
+def _line(N: int, r: dict) -> str:
+    return (f"ours {r['ours_median_us']:.2f} / {r['ours_p99_us']:.2f} us, DAQP warm "
+            f"{r['daqp_median_us']:.2f} / {r['daqp_p99_us']:.2f} us, DAQP/ours "
+            f"{r['daqp_over_ours_median']:.2f} / {r['daqp_over_ours_p99']:.2f}")  # fmt: skip
+
+
+def c_table(c: dict, peers: dict | None = None) -> str:
+    """Markdown: per horizon ours and DAQP (median / p99 µs, ratios, exactness); then each Python
+    peer's time as a ratio of ours at N = 15."""
+    lines = [f"{c['flags']}; {c['rounds']} rounds, best of {c['repeats']} replays per tick, core {c['core']}", "",
+             "| N | ticks | ours: walkopt_lmpc_step, assembly + solve, median / p99 [µs] | DAQP warm, solve only, median / p99 [µs] | DAQP / ours, median | DAQP / ours, p99 | ours: failures, max diff to qpOASES | DAQP: max diff |",
+             "|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for N, r in c["horizons"].items():
-        lines.append(f"| N = {N} | {r['ticks']} | {r['median_us']:.1f} | {r['p99_us']:.1f} | {r['max_us']:.1f} | "
-                     f"{r['failures']} | {r['max_diff_to_casadi']:.1e} |")  # fmt: skip
+        lines.append(f"| {N} | {r['ticks']} | {r['ours_median_us']:.2f} / {r['ours_p99_us']:.2f} | "
+                     f"{r['daqp_median_us']:.2f} / {r['daqp_p99_us']:.2f} | {r['daqp_over_ours_median']:.2f} | "
+                     f"{r['daqp_over_ours_p99']:.2f} | {r['ours_failures']}, {r['ours_max_diff_to_qpoases']:.1e} | "
+                     f"{r['daqp_max_diff_to_qpoases']:.1e} |")  # fmt: skip
+    base = [(N, r) for N, r in c["horizons"].items() if "baseline_median_us" in r]
+    for N, r in base:
+        lines += ["", f"baseline at N = {N}: {r['baseline_median_us']:.2f} / {r['baseline_p99_us']:.2f} us, "
+                  f"baseline / ours {r['baseline_over_ours_median']:.2f} (median), {r['baseline_over_ours_p99']:.2f} (p99)"]  # fmt: skip
     ours = c["horizons"].get(15) or next(iter(c["horizons"].values()))
-    lines += ["", "| peer (same QPs, N = 15) | median [us] | p99 [us] | median / ours | p99 / ours |",
-              "|---|---|---|---|---|"]  # fmt: skip
-    for name, r in peers.items():
-        lines.append(f"| {name} | {r['median_us']:.1f} | {r['p99_us']:.1f} | {r['median_us'] / ours['median_us']:.2f} | "
-                     f"{r['p99_us'] / ours['p99_us']:.2f} |")  # fmt: skip
+    if peers:
+        lines += ["", "| Python peer (same QPs, N = 15; a Python call each) | median [µs] | p99 [µs] | median / ours | p99 / ours |",
+                  "|---|---|---|---|---|"]  # fmt: skip
+        for name, r in peers.items():
+            lines.append(f"| {name} | {r['median_us']:.1f} | {r['p99_us']:.1f} | {r['median_us'] / ours['ours_median_us']:.2f} | "
+                         f"{r['p99_us'] / ours['ours_p99_us']:.2f} |")  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
 def plot_horizons(c: dict, path: Path) -> Path:
-    """Median and p99 per tick of the C MPC against the horizon N."""
+    """Median and p99 per tick of ours and of DAQP against the horizon N."""
     Ns = sorted(c["horizons"])
     fig, ax = plt.subplots(figsize=(6, 4))
-    for key, label in (("median_us", "median"), ("p99_us", "p99"), ("max_us", "max")):
-        ax.plot(Ns, [c["horizons"][n][key] for n in Ns], marker="o", label=label)
+    for who, style in (("ours", "-"), ("daqp", "--")):
+        for key, label in (("median_us", "median"), ("p99_us", "p99")):
+            name = (
+                "generated C MPC (assembly + solve)" if who == "ours" else "DAQP warm (solve only)"
+            )
+            ax.plot(Ns, [c["horizons"][n][f"{who}_{key}"] for n in Ns], style, marker="o",
+                    label=f"{name}, {label}")  # fmt: skip
     ax.set_xlabel("horizon N [samples]")
-    ax.set_ylabel("time per tick [us]")
+    ax.set_ylabel("time per tick [µs]")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_title("generated C MPC: assembly + solve per tick")
+    ax.set_title(f"per tick, {c['flags']}")
     ax.grid(alpha=0.3, which="both")
-    ax.legend()
+    ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
