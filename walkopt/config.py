@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import sys
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -441,6 +442,16 @@ def parse_override(text: str) -> tuple[str, Any]:
     return key, value
 
 
+def cache_dir(kind: str) -> Path:
+    """Where walkopt keeps compiled code between runs (``kind``: a subfolder): ``WALKOPT_CACHE``,
+    else ``$XDG_CACHE_HOME/walkopt``, else ``~/.cache/walkopt``; never the temporary folder."""
+    base = (
+        os.environ.get("WALKOPT_CACHE")
+        or Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "walkopt"
+    )
+    return Path(base) / kind
+
+
 def load_params(path: str | Path | None = None, overrides: list[str] | None = None) -> Params:
     """Load the defaults, then ``path`` (a TOML file, partial is fine), then ``--set`` overrides."""
     data = tomllib.loads((Path(__file__).parent / "default.toml").read_text())
@@ -475,6 +486,7 @@ __all__ = [
     "SimulationParams",
     "SolverParams",
     "Weights",
+    "cache_dir",
     "load_params",
     "parse_override",
 ]

@@ -5,12 +5,11 @@ from __future__ import annotations
 import hashlib
 import json
 import subprocess
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
 from walkopt.codegen.generator import ROOT, generate
-from walkopt.config import Params
+from walkopt.config import Params, cache_dir
 from walkopt.exceptions import ConfigError
 from walkopt.formulation.constraints import ConstraintSet
 
@@ -24,7 +23,7 @@ def build(
     sources = b"".join(p.read_bytes() for p in sorted(ROOT.rglob("*.[ch]")))
     key = json.dumps([params.to_dict(), [c.name for c in extra_constraints], flags], sort_keys=True)
     digest = hashlib.sha256(key.encode() + sources).hexdigest()[:16]
-    out = Path(tempfile.gettempdir()) / f"walkopt-c-{digest}"
+    out = cache_dir("c-mpc") / digest
     lib = out / "libwalkopt_lmpc.so"
     if not lib.exists() or extra_constraints:  # user sets may differ under the same names
         generate(out, params, tuple(extra_constraints))

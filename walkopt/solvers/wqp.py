@@ -11,12 +11,12 @@ import ctypes
 import hashlib
 import shutil
 import subprocess
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
+from walkopt.config import cache_dir
 from walkopt.exceptions import ConfigError
 from walkopt.solvers.qp import QPResult
 from walkopt.solvers.status import status_text
@@ -73,7 +73,7 @@ def build_library(flags: tuple[str, ...] = ("-O2",)) -> Path:
     digest = hashlib.sha256(
         source.read_bytes() + (SOURCE_DIR / "wqp.h").read_bytes() + " ".join(flags).encode()
     ).hexdigest()[:16]
-    out = Path(tempfile.gettempdir()) / f"walkopt-wqp-{digest}" / "libwqp.so"
+    out = cache_dir("wqp") / digest / "libwqp.so"
     if not out.exists():
         out.parent.mkdir(parents=True, exist_ok=True)
         tmp = out.with_suffix(".tmp.so")

@@ -40,17 +40,11 @@ import numpy as np  # noqa: E402
 
 from walkopt.analysis.bench.recording import Recording, record_ticks  # noqa: E402
 from walkopt.codegen.generator import ROOT, generate  # noqa: E402
-from walkopt.config import Params  # noqa: E402
+from walkopt.config import Params, cache_dir  # noqa: E402
 from walkopt.exceptions import ConfigError, WalkoptError  # noqa: E402
 
 HARNESS = ROOT / "harness"
 DAQP_VERSION = "0.11.0"
-
-
-def default_cache() -> Path:
-    """Where DAQP's sources and the bench builds are kept between runs."""
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "walkopt" / "bench"
 
 
 def fetch_daqp(cache: Path) -> Path:
@@ -134,7 +128,7 @@ def run_c_bench(
         raise ConfigError(
             "--core", core, f"one of this process's cores {sorted(os.sched_getaffinity(0))}"
         )
-    cache = cache or default_cache()
+    cache = cache or cache_dir("bench")
     cache.mkdir(parents=True, exist_ok=True)
     daqp_src = fetch_daqp(cache)
     tag = hashlib.sha256(flags.encode()).hexdigest()[:8]
