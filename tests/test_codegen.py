@@ -12,14 +12,19 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from walkopt.config import Params, load_params
+from walkopt.config import Params
 from walkopt.controllers.c import CMPC
 from walkopt.controllers.linear import WalkingMPC
 from walkopt.formulation.constraints import constraint_set
 from walkopt.gait.schedule import FeetState
 from walkopt.model.dynamics import CoMState
 from walkopt.simulation.closed_loop import simulate
-from walkopt.simulation.scenarios import PAPER_SCENARIOS, get_scenario, scenario_push
+from walkopt.simulation.scenarios import (
+    SCENARIOS,
+    get_scenario,
+    load_scenario_params,
+    scenario_push,
+)
 
 STRICT = "-std=c99 -Wall -Wextra -Werror -pedantic"
 
@@ -80,12 +85,37 @@ def test_sanitizers_find_nothing(generated, tmp_path):
     assert "runtime error" not in r.stderr and "AddressSanitizer" not in r.stderr
 
 
-@pytest.mark.parametrize("scenario", PAPER_SCENARIOS)
-def test_c_closed_loop_equals_casadi(scenario):
-    p, pc = Params(), load_params(overrides=["solver.backend=c"])
+HEXAGON = (
+    "robot.sole=[[0.11,0.0],[0.06,0.065],[-0.08,0.065],[-0.11,0.0],[-0.08,-0.065],[0.06,-0.065]]"
+)
+
+
+@pytest.mark.parametrize(
+    "scenario,overrides",
+    [(s, []) for s in SCENARIOS]  # turns and turn-push: rotated soles
+    + [("lateral-push", [HEXAGON])],  # a polygonal sole
+)
+def test_c_closed_loop_equals_casadi(scenario, overrides):
+    p = load_scenario_params(scenario, overrides=overrides)
+    pc = p.with_overrides({"solver.backend": "c"})
     push = scenario_push(get_scenario(scenario), p)
     a, b = simulate(p, push), simulate(pc, push)
     assert b.failure is None and a.ticks == b.ticks
+    assert np.abs(a.jerks - b.jerks).max() < 1e-8
+    assert np.abs(a.footsteps - b.footsteps).max() < 1e-8
+
+
+def test_c_closed_loop_with_equality_and_inequality_user_rows():
+    """A user set of both kinds: the first future footstep 5 cm behind its reference exactly (an
+    equality row) and the CoM within 8 cm of y = 0 (inequality rows), in CasADi and in C."""
+    rows = [
+        constraint_set("step_on_a_mark", lambda h: (h.footsteps[0, 0] - h.p.footstep_ref[0, 0], -0.05, -0.05)),
+        constraint_set("com_corridor", lambda h: (h.com[:, 1], -0.08, 0.08)),
+    ]  # fmt: skip
+    p = Params()
+    a = simulate(p, extra_constraints=rows)
+    b = simulate(p, mpc=CMPC(p, rows))
+    assert a.failure is None and b.failure is None and a.ticks == b.ticks
     assert np.abs(a.jerks - b.jerks).max() < 1e-8
     assert np.abs(a.footsteps - b.footsteps).max() < 1e-8
 
