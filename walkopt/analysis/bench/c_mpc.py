@@ -42,6 +42,7 @@ from walkopt.analysis.bench.recording import Recording, record_ticks  # noqa: E4
 from walkopt.codegen.generator import ROOT, generate  # noqa: E402
 from walkopt.config import Params, cache_dir  # noqa: E402
 from walkopt.exceptions import ConfigError, WalkoptError  # noqa: E402
+from walkopt.simulation.progress import progress_bar  # noqa: E402
 
 HARNESS = ROOT / "harness"
 DAQP_VERSION = "0.11.0"
@@ -141,7 +142,8 @@ def run_c_bench(
         tables = (folder / "walkopt_tables.h").read_text()
         by_horizon[int(tables.split("#define WALKOPT_N ")[1].split()[0])] = folder
     rows: dict[int, dict] = {}
-    with tempfile.TemporaryDirectory(prefix="walkopt-bench-") as tmp:
+    bar = progress_bar(len(horizons) * rounds, "C bench", unit="round")
+    with bar, tempfile.TemporaryDirectory(prefix="walkopt-bench-") as tmp:
         tmp = Path(tmp)
         for N in horizons:
             p = replace(params, gait=replace(params.gait, horizon=N))
@@ -164,6 +166,7 @@ def run_c_bench(
             for r in range(rounds):
                 order = list(progs) if r % 2 == 0 else list(progs)[::-1]
                 per_round.append({name: _run(progs[name], core) for name in order})
+                bar.update()
                 progress(f"  C MPC, N = {N}: round {r + 1}/{rounds}")
             nv = len(rec.solutions[0])
             dtype = np.dtype([("s", np.int32), ("u", np.float64, (nv,))])
