@@ -120,6 +120,12 @@ class GaitParams:
             ``turn_angle_deg`` spread over ``turn_steps`` steps, then straight).
         turn_radius: radius of the arc followed by the midline of the feet [m] (>0 turns left).
         turn_angle_deg, turn_steps: the sharp turn [deg] (>0 turns left) and its number of steps.
+        step_timing: ``fixed`` (the paper: every touchdown at its nominal time) | ``adaptive``
+            (after a detected push the MPC also chooses the next touchdown time).
+        single_support_min, single_support_max: range of the single support whose touchdown is
+            chosen by ``step_timing = adaptive`` [s], multiples of T around ``single_support``.
+        min_reaction_time: with ``step_timing = adaptive`` no touchdown is moved to less than this
+            after the tick that detects the push [s].
     """
 
     sampling_period: float = 0.1
@@ -135,6 +141,10 @@ class GaitParams:
     turn_radius: float = 1.0
     turn_angle_deg: float = 90.0
     turn_steps: int = 4
+    step_timing: str = "fixed"
+    single_support_min: float = 0.3
+    single_support_max: float = 1.0
+    min_reaction_time: float = 0.1
 
     def __post_init__(self) -> None:
         _positive("gait", "sampling_period", self.sampling_period)
@@ -172,6 +182,17 @@ class GaitParams:
                 self.turn_radius,
                 f"|radius| > step_width / 2 = {self.step_width / 2}",
             )
+        _choice("gait", "step_timing", self.step_timing, ("fixed", "adaptive"))
+        for n in ("single_support_min", "single_support_max"):
+            _positive("gait", n, getattr(self, n))
+            _samples("gait", n, getattr(self, n), self.sampling_period)
+        if not self.single_support_min <= self.single_support <= self.single_support_max:
+            raise ConfigError(
+                "gait.single_support_min/max",
+                [self.single_support_min, self.single_support_max],
+                f"an interval holding gait.single_support = {self.single_support}",
+            )
+        _nonnegative("gait", "min_reaction_time", self.min_reaction_time)
 
     def samples(self, name: str) -> int:
         """Duration of field ``name`` in samples of T."""
@@ -345,7 +366,19 @@ class Params:
             raise ConfigError(
                 "simulation.fine_step", self.simulation.fine_step, f"a divisor of T = {T}"
             )
+        if self.gait.step_timing == "adaptive" and self.footsteps.mode == "nonlinear":
+            raise ConfigError(
+                "gait.step_timing",
+                "adaptive",
+                "fixed with footsteps.mode = nonlinear (timing adaptation is in the linear MPC)",
+            )
         if self.solver.backend == "c":  # the generated C MPC: linear, adaptive, its own solver
+            if self.gait.step_timing != "fixed":
+                raise ConfigError(
+                    "gait.step_timing",
+                    self.gait.step_timing,
+                    "fixed with solver.backend = c (the generated C MPC has no timing adaptation)",
+                )
             if self.footsteps.mode != "adaptive":
                 raise ConfigError(
                     "solver.backend", "c", f"footsteps.mode = adaptive (not {self.footsteps.mode})"

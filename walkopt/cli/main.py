@@ -26,7 +26,19 @@ from walkopt.config import Params, load_params
 from walkopt.exceptions import ConfigError, WalkoptError
 from walkopt.gait.feasibility import MAX_HORIZON, check_walkable
 from walkopt.simulation.run_files import write_json
-from walkopt.simulation.scenarios import SCENARIOS, load_scenario_params, with_mode
+from walkopt.simulation.scenarios import (
+    SCENARIOS,
+    load_scenario_params,
+    with_mode,
+    with_timing,
+)
+
+# push-tolerance's three controllers: (JSON key prefix, footsteps.mode, gait.step_timing).
+CONTROLLERS_WITH_TIMING = (
+    ("fixed", "fixed", "fixed"),
+    ("adaptive", "adaptive", "fixed"),
+    ("adaptive_timing", "adaptive", "adaptive"),
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -83,15 +95,17 @@ def cmd_push_tolerance(args: argparse.Namespace) -> int:
     params = _params(args)
     direction = DIRECTIONS[args.direction]
     out: dict = {"direction": args.direction, "direction_deg": direction}
-    for mode in ("fixed", "adaptive"):
-        progress(f"push tolerance, {mode} footsteps:")
-        tol = push_tolerance(with_mode(params, mode), direction, args.time, progress=progress)
-        out[f"{mode}_max_dv_mps"] = tol.max_dv_mps
-        out[f"{mode}_mass_ratio"] = tol.mass_ratio
-        out[f"{mode}_fall_reason_above"] = tol.first_fall_reason
-    out["ratio"] = (
-        out["adaptive_max_dv_mps"] / out["fixed_max_dv_mps"] if out["fixed_max_dv_mps"] else None
-    )
+    # The baselines keep the nominal timing whatever gait.step_timing says.
+    for key, mode, timing in CONTROLLERS_WITH_TIMING:
+        progress(f"push tolerance, {key.replace('_', ' ')}:")
+        run = with_timing(params, mode, timing)
+        tol = push_tolerance(run, direction, args.time, progress=progress)
+        out[f"{key}_max_dv_mps"] = tol.max_dv_mps
+        out[f"{key}_mass_ratio"] = tol.mass_ratio
+        out[f"{key}_fall_reason_above"] = tol.first_fall_reason
+    fixed = out["fixed_max_dv_mps"]
+    out["ratio"] = out["adaptive_max_dv_mps"] / fixed if fixed else None
+    out["ratio_adaptive_timing"] = out["adaptive_timing_max_dv_mps"] / fixed if fixed else None
     out["push_time_s"] = params.push.time if args.time is None else args.time
     out["parameters"] = params.to_dict()
     print(
@@ -99,6 +113,8 @@ def cmd_push_tolerance(args: argparse.Namespace) -> int:
         f"(r = {out['fixed_mass_ratio']:.3f}), adaptive {out['adaptive_max_dv_mps']:.3f} m/s "
         f"(r = {out['adaptive_mass_ratio']:.3f}), ratio "
         + (f"{out['ratio']:.2f}" if out["ratio"] else "-")
+        + f", adaptive with step timing {out['adaptive_timing_max_dv_mps']:.3f} m/s, ratio "
+        + (f"{out['ratio_adaptive_timing']:.2f}" if out["ratio_adaptive_timing"] else "-")
     )
     if args.json:
         print(f"wrote {write_json(out, args.json)}")

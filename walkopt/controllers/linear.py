@@ -1,7 +1,10 @@
 """The paper's linear MPC: formulation -> tick parameters -> QP -> solve -> :class:`Plan`.
 
 :class:`WalkingMPC` has footsteps adaptive (the paper) or fixed (Wieber 2006), and optionally the
-relaxing variant that lowers the footstep weight for a few steps after a detected push.
+relaxing variant that lowers the footstep weight for a few steps after a detected push, and
+optionally (``gait.step_timing = adaptive``) chooses the next touchdown time after a detected push:
+each candidate touchdown sample is the same QP Function evaluated with that timing's parameters
+(support weights, swing times), solved, and the cheapest (full cost (15)) is kept.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from walkopt.controllers.plan import Plan
 from walkopt.formulation import Formulation
 from walkopt.formulation.constraints import ConstraintSet
 from walkopt.gait.schedule import FeetState
+from walkopt.gait.timing import GaitTiming
 from walkopt.model.dynamics import CoMState
 from walkopt.solvers import QPSolver
 
@@ -65,13 +69,64 @@ class WalkingMPC(MPCBase):
             )
             self._relaxed = (relaxed, QPSolver(self.solver.name, relaxed.qp.sparsity_out("H"),
                                                relaxed.qp.sparsity_out("A")))  # fmt: skip
+        self._nominal_schedule = self.schedule
+        self._costs: dict[int, ca.Function] = {}
         self.reset()
 
     def reset(self) -> None:
         super().reset()
+        self.schedule = self._nominal_schedule
+        self.timing = self.schedule.timing
         self._relax_until = -1  # relaxed while fewer footsteps than this have landed
         self._predicted: tuple[int, np.ndarray] | None = None  # (k, CoM velocity (2,))
         self._relaxed_now = False
+        self._retime: tuple[int, int] | None = None  # (detecting tick, footstep to re-time)
+        self.touchdown_candidates_solved: list[int] = []  # touchdown samples of the last tick
+
+    def touchdown_candidates(self, k: int, c: int) -> list[int]:
+        """Touchdown samples the tick at ``k`` (c footsteps landed) may choose for F_{c+1}: the
+        current one first, then every sample of the single support range
+        [gait.single_support_min, gait.single_support_max] after lift-off that is after k, at
+        least gait.min_reaction_time after the detecting tick, and leaves at most m future
+        footsteps in the horizon. Empty unless step_timing = adaptive and a push was detected
+        while F_{c+1} was the next footstep."""
+        t, g = self.timing, self.params.gait
+        if self._retime is None or self._retime[1] != c + 1 or not 2 <= c + 1 < t.n_footsteps:
+            return []
+        k_detect, j = self._retime
+        liftoff, T = t.liftoff(j), t.T
+        earliest = max(
+            k + 1,
+            liftoff + round(g.single_support_min / T),
+            k_detect + int(np.ceil(g.min_reaction_time / T - 1e-9)),
+        )
+        out = [t.touchdown(j)]
+        for s in range(earliest, liftoff + round(g.single_support_max / T) + 1):
+            if s != out[0] and self._fits(t.with_touchdown(j, s), k, c):
+                out.append(s)
+        return out
+
+    def _fits(self, timing: GaitTiming, k: int, c: int) -> bool:
+        """Whether the horizon of tick k under ``timing`` refers to at most m future footsteps
+        and stays inside the walk."""
+        if k > timing.end_sample:
+            return False
+        future = {
+            j
+            for i in range(1, self.formulation.N + 1)
+            for j in timing.support(k + i).footsteps
+            if j > c
+        }
+        return len(future) <= self.formulation.m
+
+    def _cost(self, formulation: Formulation) -> ca.Function:
+        """The full cost (15), constant terms included, as Function(u, p) (candidates with other
+        supports have other constants)."""
+        key = id(formulation)
+        if key not in self._costs:
+            nlp = formulation.nlp
+            self._costs[key] = ca.Function("walkopt_cost", [nlp.w, nlp.p], [nlp.f])
+        return self._costs[key]
 
     @property
     def relaxed_now(self) -> bool:
@@ -97,18 +152,37 @@ class WalkingMPC(MPCBase):
         c = len(feet.positions) - 1
         values = self.schedule.parameters(k, state, feet)
         formulation, solver = self.formulation, self.solver
-        if self._relaxed is not None:
+        retiming = self.params.gait.step_timing == "adaptive"
+        if self._relaxed is not None or retiming:
             velocity = np.array([state.x[1], state.y[1]])
             if self._predicted is not None and self._predicted[0] == k:
                 error = np.max(np.abs(velocity - self._predicted[1]))
                 if error > self.params.footsteps.push_detection:
                     self._relax_until = c + 1 + self.params.footsteps.relax_steps
-            if c + 1 < self._relax_until:
+                    self._retime = (k, c + 1)
+            if self._relaxed is not None and c + 1 < self._relax_until:
                 formulation, solver = self._relaxed
         self._relaxed_now = formulation is not self.formulation
         qp = formulation.qp(**values)
-        self.last_qp = qp  # kept for benchmarks and QP export; no copy made
         r = solver.solve(qp["H"], qp["g"], qp["A"], qp["lba"], qp["uba"])
+        candidates = self.touchdown_candidates(k, c) if retiming else []
+        self.touchdown_candidates_solved = candidates
+        if len(candidates) > 1:
+            cost = self._cost(formulation)
+            best = (float(cost(r.x, formulation.pack(values))) if r.success else np.inf, 0)
+            chosen = (self.schedule, values, qp, r)
+            for n, s in enumerate(candidates[1:], start=1):
+                schedule = dataclasses.replace(
+                    self.schedule, timing=self.timing.with_touchdown(c + 1, s)
+                )
+                v = schedule.parameters(k, state, feet)
+                q = formulation.qp(**v)
+                rq = solver.solve(q["H"], q["g"], q["A"], q["lba"], q["uba"])
+                if rq.success and (f := float(cost(rq.x, formulation.pack(v)))) < best[0]:
+                    best, chosen = (f, n), (schedule, v, q, rq)
+            schedule, values, qp, r = chosen
+            self.schedule, self.timing = schedule, schedule.timing
+        self.last_qp = qp  # kept for benchmarks and QP export; no copy made
         plan = self.make_plan(k, c, values, r.x, r.success, r.status, start)
         self._predicted = (k + 1, plan.com_velocity[0].copy())
         return plan

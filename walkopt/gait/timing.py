@@ -12,11 +12,15 @@ sample of single support q and touches down at its last. With T equal to the dou
 instants, except the samples of the initial and final double supports. So a single support owns
 ``single_support/T + 1`` samples and a cycle is ``(single_support + double_support)/T`` samples.
 ``Q = steps + 1``: F_{Q+1} is the stop step, beside F_Q.
+
+With ``gait.step_timing = adaptive`` a run's timing can change: single support q may last
+``n_single + delays[q - 1]`` samples (:meth:`GaitTiming.with_touchdown`), and every later phase
+shifts by the same amount. Without delays (the default) the arithmetic is the fixed one above.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from walkopt.config import GaitParams
 
@@ -45,6 +49,8 @@ class GaitTiming:
         n_cycle: samples per step (single + double support).
         n_final: samples simulated after the stop step.
         steps: walking steps before the stop step.
+        delays: samples added to single support 1, 2, … (negative: shortened); empty for the
+            nominal timing.
     """
 
     T: float
@@ -53,6 +59,7 @@ class GaitTiming:
     n_cycle: int
     n_final: int
     steps: int
+    delays: tuple[int, ...] = ()
 
     @staticmethod
     def from_params(gait: GaitParams) -> GaitTiming:
@@ -83,11 +90,27 @@ class GaitTiming:
 
     def single_support_start(self, q: int) -> int:
         """First sample of single support q >= 1."""
-        return self.n_initial + (q - 1) * self.n_cycle
+        return self.n_initial + (q - 1) * self.n_cycle + sum(self.delays[: max(0, q - 1)])
+
+    def single_support_samples(self, q: int) -> int:
+        """Duration of single support q in samples (n_single unless delayed)."""
+        return self.n_single + (self.delays[q - 1] if 0 < q <= len(self.delays) else 0)
 
     def touchdown(self, j: int) -> int:
         """Sample at which footstep F_j lands (``NEVER`` for F_0 and F_1)."""
-        return NEVER if j < 2 else self.single_support_start(j - 1) + self.n_single
+        if j < 2:
+            return NEVER
+        return self.single_support_start(j - 1) + self.single_support_samples(j - 1)
+
+    def with_touchdown(self, j: int, sample: int) -> GaitTiming:
+        """This timing with footstep F_j (2 <= j < n_footsteps) landing at ``sample``: its single
+        support j - 1 lengthened or shortened, every later phase shifted by as much."""
+        q = j - 1
+        delays = list(self.delays) + [0] * max(0, q - len(self.delays))
+        delays[q - 1] += sample - self.touchdown(j)
+        while delays and delays[-1] == 0:
+            delays.pop()
+        return replace(self, delays=tuple(delays))
 
     def liftoff(self, j: int) -> int:
         """Sample at which the foot that lands on F_j (j >= 2) lifts off."""
@@ -97,12 +120,18 @@ class GaitTiming:
         """The support owning ``sample`` (samples before 0 belong to the initial double support)."""
         if sample < self.n_initial:
             return Support((0, 1))
-        q, offset = divmod(sample - self.n_initial, self.n_cycle)
-        q += 1
         Q = self.last_single_support
-        if q > Q or (q == Q and offset > self.n_single):
+        if self.delays:
+            q = 1
+            while q < Q and sample >= self.single_support_start(q + 1):
+                q += 1
+            offset, n_single = sample - self.single_support_start(q), self.single_support_samples(q)
+        else:
+            q, offset = divmod(sample - self.n_initial, self.n_cycle)
+            q, n_single = q + 1, self.n_single
+        if q > Q or (q == Q and offset > n_single):
             return Support((Q, Q + 1))
-        return Support((q,)) if offset <= self.n_single else Support((q, q + 1))
+        return Support((q,)) if offset <= n_single else Support((q, q + 1))
 
     def interval_support(self, sample: int) -> Support:
         """The support during the open interval (sample, sample + 1): a double support between

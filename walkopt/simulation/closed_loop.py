@@ -7,7 +7,9 @@ inside an interval if need be; at a sample instant it is felt before that sample
 (docs/guarantees.md, "The push convention"). The state recorded at that instant is the pushed one.
 The swing foot moves in a straight line
 toward the latest planned footstep so that it arrives at touchdown, which respects (30) whenever the
-plan does; it lands exactly on the last plan's footstep.
+plan does; it lands exactly on the last plan's footstep. The gait timing is the controller's
+(``mpc.timing``), read at every tick: with ``gait.step_timing = adaptive`` a tick may move the next
+touchdown, and the swing, the supports and the end of the walk follow it.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from walkopt.controllers import MPCBase, make_mpc
 from walkopt.exceptions import ConfigError
 from walkopt.formulation.constraints import ConstraintSet
 from walkopt.gait.schedule import FeetState
+from walkopt.gait.timing import GaitTiming
 from walkopt.model.dynamics import LIPM, CoMState
 from walkopt.simulation.push import Push, check_push_time, push_offset
 
@@ -45,6 +48,8 @@ class SimulationResult:
         failure: (time [s], status) of the first solver failure, or None.
         diverged: time [s] at which the CoM went farther than ``fall_distance`` from the feet.
         reference: the planned reference footsteps (positions (n_ref, 2), theta (n_ref,)).
+        timing: the gait timing the run followed (the nominal one unless a tick moved a
+            touchdown, ``gait.step_timing = adaptive``).
     """
 
     params: Params
@@ -68,6 +73,11 @@ class SimulationResult:
     failure: tuple[float, str] | None = None
     diverged: float | None = None
     summary: dict = field(default_factory=dict)
+    timing: GaitTiming | None = None
+
+    def __post_init__(self) -> None:
+        if self.timing is None:
+            self.timing = GaitTiming.from_params(self.params.gait)
 
     @property
     def ticks(self) -> int:
@@ -112,13 +122,16 @@ def simulate(
     failure, diverged = None, None
     fall_distance = params.simulation.fall_distance
 
-    for k in range(timing.end_sample):
+    k = -1
+    while k + 1 < timing.end_sample:
+        k += 1
         if k == k_push and i_push == 0:  # at a sample instant: felt before this decision
             x = x.copy()
             x[1] += push.dv
             states[-1] = x.copy()
         feet = FeetState(np.array(positions), np.array(thetas), swing.copy())
         plan = mpc.solve(k, CoMState(x[:, 0], x[:, 1]), feet)
+        timing = mpc.timing  # this tick may have moved the next touchdown
         if qp_log is not None:
             qp_log.append(mpc.last_qp)
         if plan_log is not None:
@@ -195,4 +208,5 @@ def simulate(
         reference_theta=mpc.reference.theta[: mpc.reference.n_walk],
         failure=failure,
         diverged=diverged,
+        timing=timing,
     )

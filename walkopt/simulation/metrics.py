@@ -17,7 +17,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from walkopt.gait.timing import GaitTiming
 from walkopt.geometry.sole import Sole, convex_hull, rotation, signed_distances
 from walkopt.simulation.closed_loop import SimulationResult
 
@@ -39,7 +38,7 @@ class FallReport:
 def margin_distances(result: SimulationResult) -> np.ndarray:
     """(K,) signed distance of the CoP at each tick k >= 1 to the QP's (shrunk) polygon [m]."""
     p = result.params
-    timing, sole = GaitTiming.from_params(p.gait), Sole.from_robot(p.robot)
+    timing, sole = result.timing, Sole.from_robot(p.robot)
     offsets = sole.shrunk(p.robot.safety_margin)
     out = []
     for k in range(1, len(result.states)):
@@ -61,7 +60,7 @@ def margin_distances(result: SimulationResult) -> np.ndarray:
 def fine_supports(result: SimulationResult) -> list[tuple[int, ...]]:
     """(F,) the footsteps supporting the robot at each fine time: the sample's support at a
     sample time, the interval's (both feet in a double support) between samples."""
-    timing = GaitTiming.from_params(result.params.gait)
+    timing = result.timing
     T, n = timing.T, len(result.footsteps)
     out = []
     for t in result.fine_times:
@@ -128,7 +127,7 @@ def judge_fall(
             )
         )
     if unperturbed is not None and result.push is not None:
-        timing = GaitTiming.from_params(p.gait)
+        timing = result.timing
         t_check = result.push.time + p.simulation.return_after_steps * timing.n_cycle * timing.T
         k = min(int(round(t_check / timing.T)), len(unperturbed.states) - 1)
         if k < len(result.states):
@@ -146,7 +145,7 @@ def judge_fall(
 def summarize(result: SimulationResult, unperturbed: SimulationResult | None = None) -> dict:
     """The JSON summary of a run (keys documented in the README)."""
     p = result.params
-    timing = GaitTiming.from_params(p.gait)
+    timing = result.timing
     sole_d = sole_distances(result)
     margin_d = margin_distances(result)
     fall = judge_fall(result, unperturbed, sole_d)

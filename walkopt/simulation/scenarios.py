@@ -127,3 +127,9 @@ def heading_at(params: Params, t: float) -> float:
 def with_mode(params: Params, mode: str) -> Params:
     """``params`` with ``footsteps.mode`` set to ``adaptive``, ``fixed`` or ``nonlinear``."""
     return replace(params, footsteps=replace(params.footsteps, mode=mode))
+
+
+def with_timing(params: Params, mode: str, step_timing: str) -> Params:
+    """``params`` with ``footsteps.mode`` and ``gait.step_timing`` (``fixed`` | ``adaptive``)."""
+    p = with_mode(params, mode)
+    return replace(p, gait=replace(p.gait, step_timing=step_timing))

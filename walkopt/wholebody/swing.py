@@ -20,7 +20,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from walkopt.gait.timing import GaitTiming
 from walkopt.simulation.closed_loop import SimulationResult
 
 
@@ -62,7 +61,7 @@ def foot_trajectories(
     result: SimulationResult, times: np.ndarray, apex_height: float = 0.05
 ) -> FootTrajectories:
     """Both feet of ``result`` at ``times`` (M,) [s] (inside ``result.fine_times``)."""
-    timing = GaitTiming.from_params(result.params.gait)
+    timing = result.timing  # the touchdowns the run made (moved by step_timing = adaptive)
     T = timing.T
     ft = result.fine_times
     times = np.asarray(times, dtype=float)
