@@ -85,6 +85,23 @@ def sole_distances(result: SimulationResult) -> np.ndarray:
     return out
 
 
+def swing_speed_excess(result: SimulationResult) -> float:
+    """Largest excess [m/s] of the swing foot's speed over (30)'s limit on the fine grid, forward
+    and lateral in the frame of the footstep it goes to (<= 0: (30) held by every swing)."""
+    v_max = np.asarray(result.params.robot.max_swing_speed)
+    dt = np.diff(result.fine_times)
+    step = result.fine_swing_step
+    same = (step[1:] == step[:-1]) & (dt > 0)
+    theta = np.concatenate([result.theta, result.reference_theta[len(result.theta) :]])
+    worst = -float(v_max.max())
+    for i in np.nonzero(same)[0]:
+        j = int(step[i])
+        yaw = theta[j] if j < len(theta) else theta[-1]
+        v = rotation(yaw).T @ (result.fine_swing[i + 1] - result.fine_swing[i]) / dt[i]
+        worst = max(worst, float(np.max(np.abs(v) - v_max)))
+    return worst
+
+
 def footstep_deviations(result: SimulationResult) -> np.ndarray:
     """(n,) distance of each landed footstep to its reference [m] (0 for F_0, F_1)."""
     ref = result.reference_positions[: len(result.footsteps)]
