@@ -40,6 +40,12 @@ def test_push_tolerance_json(tmp_path):
     t = json.loads((tmp_path / "t.json").read_text())
     assert 0 < t["fixed_max_dv_mps"] < t["adaptive_max_dv_mps"]
     assert t["ratio"] == pytest.approx(t["adaptive_max_dv_mps"] / t["fixed_max_dv_mps"])
+    # Adaptive footsteps and step timing (the baselines keep the nominal timing).
+    assert t["adaptive_timing_max_dv_mps"] > t["adaptive_max_dv_mps"]
+    assert t["ratio_adaptive_timing"] == pytest.approx(
+        t["adaptive_timing_max_dv_mps"] / t["fixed_max_dv_mps"]
+    )
+    assert t["parameters"]["gait"]["step_timing"] == "fixed"
     assert 0 < t["fixed_mass_ratio"] < t["adaptive_mass_ratio"]
     assert "after" in r.stderr  # progress was shown
 

@@ -16,7 +16,10 @@ single support) unless it varies the push time:
 5. ``swing_speed``: ``footsteps.swing_speed`` next vs all, adaptive, 90° and 135°;
 6. ``com_reference``: ``footsteps.com_reference`` reference (18) vs actual (17), adaptive, 90°;
 7. ``swing_limit``: ``robot.max_swing_speed`` [0.43, 0.14] (default), [0.43, 0.28],
-   [0.86, 0.28] m/s, both schemes, 90°.
+   [0.86, 0.28] m/s, both schemes, 90°;
+8. ``step_timing``: fixed, adaptive and adaptive with step timing (controller kind ``timing``:
+   ``gait.step_timing = adaptive``), lateral and diagonal pushes toward the swing side (90°, 135°)
+   and the stance side (270°, 225°) at :data:`TIMING_TIMES` across the second single support.
 
 Each study is a list of :class:`~walkopt.analysis.points.Point` and all of them go through one
 :func:`~walkopt.analysis.parallel.run_points`: they run in parallel, a bisection several studies
@@ -68,6 +71,10 @@ GAMMAS = ("1e4", "1e5", "3e5", "1e6", "1e7")
 SWING_SPEEDS = ("next", "all")
 COM_REFERENCES = ("reference", "actual")
 SWING_LIMITS = ("[0.43,0.14]", "[0.43,0.28]", "[0.86,0.28]")  # m/s, [forward, lateral]
+TIMING_TIMES = (1.65, 1.85, 1.95, 2.05, 2.15, 2.25)  # s, across single support 2 [1.6, 2.3]
+TIMING_DIRECTIONS = {90.0: "lateral, swing side", 135.0: "diagonal, swing side",
+                     270.0: "lateral, stance side", 225.0: "diagonal, stance side"}  # fmt: skip
+TIMING_KINDS = ("fixed", "adaptive", "timing")
 GAMMA_LABEL = "footstep weight gamma = weights.footstep (jerk weight = 1)"
 FIGURE_TIME = "push_tolerance_vs_time.png"
 FIGURE_GAMMA = "push_tolerance_vs_gamma.png"
@@ -160,6 +167,18 @@ def study_swing_limit(base: Params) -> list[Row]:
     ]
 
 
+def study_step_timing(base: Params) -> list[Row]:
+    """8. Fixed, adaptive, adaptive with step timing; both sides, lateral and diagonal."""
+    return [
+        Row(
+            {"push_time_s": t, "direction_deg": d},
+            {k: point(base, k, d, t) for k in TIMING_KINDS},
+        )
+        for d in TIMING_DIRECTIONS
+        for t in TIMING_TIMES
+    ]
+
+
 STUDIES: dict[str, Callable[[Params], list[Row]]] = {
     "defaults": study_defaults,
     "push_time": study_push_time,
@@ -168,6 +187,7 @@ STUDIES: dict[str, Callable[[Params], list[Row]]] = {
     "swing_speed": study_swing_speed,
     "com_reference": study_com_reference,
     "swing_limit": study_swing_limit,
+    "step_timing": study_step_timing,
 }
 QUICK = ("defaults",)
 
@@ -467,6 +487,27 @@ def md_swing_limit(rows: list[dict], base: Params) -> list[str]:
     return [title, "", *table(header, body)]
 
 
+def md_step_timing(rows: list[dict], timing: GaitTiming) -> list[str]:
+    header = ["direction [deg]", "push time [s]", "phase", "fixed [m/s]", "adaptive [m/s]",
+              "adaptive + timing [m/s]", "adaptive/fixed", "adaptive + timing/fixed",
+              "adaptive + timing fall"]  # fmt: skip
+    body = [
+        [
+            f"{r['direction_deg']:g} ({TIMING_DIRECTIONS[r['direction_deg']]})",
+            f"{r['push_time_s']:.2f}",
+            phase_label(timing, r["push_time_s"]),
+            num(r["fixed"]["max_dv_mps"]),
+            num(r["adaptive"]["max_dv_mps"]),
+            num(r["timing"]["max_dv_mps"]),
+            ratio(r["adaptive"], r["fixed"]),
+            ratio(r["timing"], r["fixed"]),
+            str(r["timing"]["fall_reason_above"]),
+        ]  # fmt: skip
+        for r in rows
+    ]
+    return ["## 8. Step timing (gait.step_timing = adaptive)", "", *table(header, body)]
+
+
 def markdown(
     results: dict[str, list[dict]], measured: list[dict], meta: dict[str, Any], base: Params
 ) -> str:
@@ -480,6 +521,7 @@ def markdown(
         "swing_speed": lambda rows: md_swing_speed(rows, base),
         "com_reference": lambda rows: md_com_reference(rows, base),
         "swing_limit": lambda rows: md_swing_limit(rows, base),
+        "step_timing": lambda rows: md_step_timing(rows, timing),
     }
     sections = [md_header(measured, meta)]
     sections += [tables[n](results[n]) for n in STUDIES if n in results]

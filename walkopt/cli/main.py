@@ -244,6 +244,8 @@ def cmd_studies(args: argparse.Namespace) -> int:
     from walkopt.analysis.paper_studies import QUICK, STUDIES, run_studies
 
     names = QUICK if args.quick else tuple(STUDIES)
+    if args.only:
+        names = tuple(n.strip() for n in args.only.split(","))
     for p in run_studies(load_params(), Path(args.out), names, args.workers, progress):
         print(f"wrote {p}")
     return 0
@@ -373,6 +375,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("studies", help="the push-tolerance studies of docs/reproduction.md")
     p.add_argument("--out", required=True, help="folder (also holds the resumable results)")
     p.add_argument("--quick", action="store_true", help="study 1 (defaults) only")
+    p.add_argument("--only", default=None, help="comma-separated studies, e.g. step_timing")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
     p.set_defaults(func=cmd_studies)
 
