@@ -118,3 +118,36 @@ def test_bad_timing_parameters_are_one_line(override, fragment):
     with pytest.raises(ConfigError) as e:
         Params().with_overrides(override)
     assert fragment in str(e.value) and "\n" not in str(e.value)
+
+
+def test_timing_controller_kind_and_study_8():
+    from walkopt.analysis.controller_kinds import controller_params
+    from walkopt.analysis.paper_studies import md_step_timing, study_step_timing
+
+    base = ADAPTIVE  # the baselines keep the nominal timing whatever the base says
+    assert controller_params(base, "fixed").gait.step_timing == "fixed"
+    assert controller_params(base, "nonlinear").gait.step_timing == "fixed"
+    t = controller_params(Params(), "timing")
+    assert (t.footsteps.mode, t.gait.step_timing) == ("adaptive", "adaptive")
+    rows = study_step_timing(Params())
+    assert len(rows) == 24 and all(set(r.cells) == {"fixed", "adaptive", "timing"} for r in rows)
+
+    def cell(dv: float) -> dict:
+        return {"max_dv_mps": dv, "fall_reason_above": "com_diverged"}
+
+    md = md_step_timing(
+        [
+            {
+                "direction_deg": 90.0,
+                "push_time_s": 1.95,
+                "fixed": cell(0.1),
+                "adaptive": cell(0.15),
+                "timing": cell(0.3),
+            }
+        ],  # fmt: skip
+        GaitTiming.from_params(Params().gait),
+    )
+    assert md[-1] == (
+        "| 90 (lateral, swing side) | 1.95 | SS2 (right support) | 0.1000 | 0.1500 | 0.3000 "
+        "| 1.500 | 3.000 | com_diverged |"
+    )

@@ -131,5 +131,8 @@ def with_mode(params: Params, mode: str) -> Params:
 
 def with_timing(params: Params, mode: str, step_timing: str) -> Params:
     """``params`` with ``footsteps.mode`` and ``gait.step_timing`` (``fixed`` | ``adaptive``)."""
-    p = with_mode(params, mode)
-    return replace(p, gait=replace(p.gait, step_timing=step_timing))
+    return replace(
+        params,
+        footsteps=replace(params.footsteps, mode=mode),
+        gait=replace(params.gait, step_timing=step_timing),
+    )
