@@ -130,7 +130,9 @@ def test_timing_controller_kind_and_study_8():
     t = controller_params(Params(), "timing")
     assert (t.footsteps.mode, t.gait.step_timing) == ("adaptive", "adaptive")
     rows = study_step_timing(Params())
-    assert len(rows) == 24 and all(set(r.cells) == {"fixed", "adaptive", "timing"} for r in rows)
+    assert len(rows) == 24 and all(
+        set(r.cells) == {"fixed", "adaptive", "timing", "bound-timing"} for r in rows
+    )
 
     def cell(dv: float) -> dict:
         return {"max_dv_mps": dv, "fall_reason_above": "com_diverged"}
@@ -143,11 +145,28 @@ def test_timing_controller_kind_and_study_8():
                 "fixed": cell(0.1),
                 "adaptive": cell(0.15),
                 "timing": cell(0.3),
+                "bound-timing": cell(0.32),
             }
-        ],  # fmt: skip
+        ],
         GaitTiming.from_params(Params().gait),
     )
     assert md[-1] == (
         "| 90 (lateral, swing side) | 1.95 | SS2 (right support) | 0.1000 | 0.1500 | 0.3000 "
-        "| 1.500 | 3.000 | com_diverged |"
+        "| 1.500 | 3.000 | com_diverged | 0.3200 | 93.8 |"
     )
+
+
+@pytest.mark.parametrize("t,direction", [(1.95, 90.0), (2.05, 270.0)])
+def test_timing_viability_bound_is_above_the_fixed_timing_bound_and_the_controller(t, direction):
+    """The timing-aware LP enumerates the nominal touchdown too, so it bounds the fixed-timing LP;
+    and it bounds the step-timing controller (same reaction: the tick after an interval push)."""
+    from walkopt.analysis.push_tolerance import push_tolerance
+    from walkopt.analysis.viability import viability_bound
+
+    short = ADAPTIVE.with_overrides({"gait.steps": 4})
+    timing = viability_bound(short, direction, t, step_timing=True)
+    fixed_timing = viability_bound(short, direction, t)
+    assert timing.status == "Optimal" and timing.touchdown_s is not None
+    assert timing.max_dv_mps >= fixed_timing.max_dv_mps - 1e-9
+    tol = push_tolerance(short, direction, t, bar=False)
+    assert tol.max_dv_mps <= timing.max_dv_mps + 1e-9

@@ -19,7 +19,8 @@ single support) unless it varies the push time:
    [0.86, 0.28] m/s, both schemes, 90°;
 8. ``step_timing``: fixed, adaptive and adaptive with step timing (controller kind ``timing``:
    ``gait.step_timing = adaptive``), lateral and diagonal pushes toward the swing side (90°, 135°)
-   and the stance side (270°, 225°) at :data:`TIMING_TIMES` across the second single support.
+   and the stance side (270°, 225°) at :data:`TIMING_TIMES` across the second single support, with
+   the viability bound that also enumerates the next touchdown (``bound-timing``).
 
 Each study is a list of :class:`~walkopt.analysis.points.Point` and all of them go through one
 :func:`~walkopt.analysis.parallel.run_points`: they run in parallel, a bisection several studies
@@ -74,7 +75,7 @@ SWING_LIMITS = ("[0.43,0.14]", "[0.43,0.28]", "[0.86,0.28]")  # m/s, [forward, l
 TIMING_TIMES = (1.65, 1.85, 1.95, 2.05, 2.15, 2.25)  # s, across single support 2 [1.6, 2.3]
 TIMING_DIRECTIONS = {90.0: "lateral, swing side", 135.0: "diagonal, swing side",
                      270.0: "lateral, stance side", 225.0: "diagonal, stance side"}  # fmt: skip
-TIMING_KINDS = ("fixed", "adaptive", "timing")
+TIMING_KINDS = ("fixed", "adaptive", "timing", "bound-timing")
 GAMMA_LABEL = "footstep weight gamma = weights.footstep (jerk weight = 1)"
 FIGURE_TIME = "push_tolerance_vs_time.png"
 FIGURE_GAMMA = "push_tolerance_vs_gamma.png"
@@ -490,7 +491,7 @@ def md_swing_limit(rows: list[dict], base: Params) -> list[str]:
 def md_step_timing(rows: list[dict], timing: GaitTiming) -> list[str]:
     header = ["direction [deg]", "push time [s]", "phase", "fixed [m/s]", "adaptive [m/s]",
               "adaptive + timing [m/s]", "adaptive/fixed", "adaptive + timing/fixed",
-              "adaptive + timing fall"]  # fmt: skip
+              "adaptive + timing fall", "LP bound with timing [m/s]", "% of bound"]  # fmt: skip
     body = [
         [
             f"{r['direction_deg']:g} ({TIMING_DIRECTIONS[r['direction_deg']]})",
@@ -502,6 +503,8 @@ def md_step_timing(rows: list[dict], timing: GaitTiming) -> list[str]:
             ratio(r["adaptive"], r["fixed"]),
             ratio(r["timing"], r["fixed"]),
             str(r["timing"]["fall_reason_above"]),
+            num(r["bound-timing"]["max_dv_mps"]),
+            f"{100 * r['timing']['max_dv_mps'] / r['bound-timing']['max_dv_mps']:.1f}",
         ]  # fmt: skip
         for r in rows
     ]

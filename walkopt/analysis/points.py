@@ -22,7 +22,8 @@ from walkopt.analysis.viability import viability_bound
 from walkopt.config import Params, parse_override
 from walkopt.simulation.push import Push, check_push_time
 
-BOUNDS = {"bound-adaptive": True, "bound-fixed": False}  # name -> footsteps free
+# name -> footsteps free; "bound-timing" also enumerates the next touchdown (step timing).
+BOUNDS = {"bound-adaptive": True, "bound-fixed": False, "bound-timing": True}
 
 # The sources whose code computes a point (walkopt/...): a change to any of them changes
 # code_version() and so every point key.
@@ -46,8 +47,8 @@ CODE_SOURCES = (
 
 @dataclass(frozen=True)
 class Point:
-    """One computation. ``kind`` is a controller (fixed | adaptive | relaxed | nonlinear) for a
-    push tolerance, or bound-adaptive | bound-fixed for a viability bound. ``overrides`` are the
+    """One computation. ``kind`` is a controller (fixed | adaptive | relaxed | nonlinear | timing)
+    for a push tolerance, or bound-adaptive | bound-fixed | bound-timing for a viability bound. ``overrides`` are the
     ``section.key=value`` settings of this point (parameter sweeps)."""
 
     kind: str
@@ -111,7 +112,11 @@ def evaluate(point: Point, base: dict) -> dict:
     start = time.perf_counter()
     if point.kind in BOUNDS:
         b = viability_bound(
-            params, point.direction_deg, point.push_time, footsteps_free=BOUNDS[point.kind]
+            params,
+            point.direction_deg,
+            point.push_time,
+            footsteps_free=BOUNDS[point.kind],
+            step_timing=point.kind == "bound-timing",
         )
         value, extra = b.max_dv_mps, {"status": b.status}
     else:

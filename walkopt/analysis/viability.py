@@ -16,6 +16,12 @@ With footsteps free it bounds the adaptive scheme; with footsteps fixed to the r
 the fixed scheme. A controller's push tolerance can be reported as a percentage of its bound. The
 bound does not include the controllers' other fall criteria (true sole between samples, return to
 the nominal gait), so it is an upper bound for them.
+
+With ``step_timing=True`` the LP is solved for every touchdown sample of the next footstep (single
+support from ``gait.single_support_min`` to ``gait.single_support_max``, never earlier than
+``gait.min_reaction_time`` after the push, later phases shifted alike) and the largest bound is
+kept: a bound for the controllers of ``gait.step_timing = adaptive``, which react one tick after an
+interval push and choose the touchdown by cost.
 """
 
 from __future__ import annotations
@@ -31,7 +37,9 @@ from walkopt.analysis.push_tolerance import controller
 from walkopt.config import Params
 from walkopt.exceptions import ConfigError
 from walkopt.formulation import Formulation
+from walkopt.gait.planner import ReferenceSteps
 from walkopt.gait.schedule import FeetState, Schedule
+from walkopt.gait.timing import GaitTiming
 from walkopt.model.dynamics import LIPM, CoMState
 from walkopt.simulation.closed_loop import SimulationResult
 from walkopt.simulation.push import check_push_time, push_offset
@@ -42,12 +50,14 @@ S_MAX = 3.0  # m/s, beyond any push a walking LIPM survives
 @dataclass(frozen=True)
 class ViabilityBound:
     """Attributes: max_dv_mps (the bound [m/s]); footsteps_free; status of the LP; samples, the
-    horizon the LP looked over (to the end of the walk)."""
+    horizon the LP looked over (to the end of the walk); touchdown_s, with step timing, the
+    touchdown time [s] of the next footstep that gives the bound (None otherwise)."""
 
     max_dv_mps: float
     footsteps_free: bool
     status: str
     samples: int
+    touchdown_s: float | None = None
 
 
 def viability_bound(
@@ -57,6 +67,7 @@ def viability_bound(
     *,
     footsteps_free: bool = True,
     unperturbed: SimulationResult | None = None,
+    step_timing: bool = False,
 ) -> ViabilityBound:
     """The largest CoM velocity change [m/s] toward ``direction_deg`` at ``push_time`` [s] from
     which the constraints can still be satisfied and the robot captured (see the module doc).
@@ -86,22 +97,64 @@ def viability_bound(
         x1 = model.step(x_push, unperturbed.jerks[kp], T - tau)  # (3, 2) at s = 0
         dstate = np.outer([T - tau, 1.0, 0.0], [math.cos(a), math.sin(a)])  # d x̂(k1) / d s
 
-    end = mpc.timing.end_sample
-    n = end - k1
+    nominal = GaitTiming.from_params(base.gait)
+    c = nominal.known(k1)
+    feet = FeetState(
+        unperturbed.footsteps[: c + 1],
+        unperturbed.theta[: c + 1],
+        unperturbed.fine_swing[min(k1 * n_sub, len(unperturbed.fine_swing) - 1)],
+    )
+    state = CoMState(x1[:, 0], x1[:, 1])
+    if not step_timing:
+        return _bound(base, mpc.reference, nominal, k1, state, feet, dstate, footsteps_free)
+    j, g = c + 1, base.gait
+    if not 2 <= j < nominal.n_footsteps:  # nothing left to re-time
+        return _bound(base, mpc.reference, nominal, k1, state, feet, dstate, footsteps_free)
+    liftoff = nominal.liftoff(j)
+    earliest = max(
+        k1 + 1,
+        liftoff + round(g.single_support_min / T),
+        math.ceil((push_time + g.min_reaction_time) / T - 1e-9),
+    )
+    samples = {
+        nominal.touchdown(j),
+        *range(earliest, liftoff + round(g.single_support_max / T) + 1),
+    }
+    bounds = {
+        s: _bound(base, mpc.reference, nominal.with_touchdown(j, s), k1, state, feet, dstate,
+                  footsteps_free)
+        for s in sorted(samples)
+    }  # fmt: skip
+    # A timing whose LP has no solution (a touchdown the swing foot cannot make even unpushed)
+    # bounds nothing; the nominal timing is always a candidate.
+    solved = [s for s, b in bounds.items() if not math.isnan(b.max_dv_mps)] or [
+        nominal.touchdown(j)
+    ]
+    best = max(solved, key=lambda s: bounds[s].max_dv_mps)
+    return replace(bounds[best], touchdown_s=best * T)
+
+
+def _bound(
+    base: Params,
+    reference: ReferenceSteps,
+    timing: GaitTiming,
+    k1: int,
+    state: CoMState,
+    feet: FeetState,
+    dstate: np.ndarray,
+    footsteps_free: bool,
+) -> ViabilityBound:
+    """The LP from sample k1 at ``state`` (moved by ``dstate`` per m/s of push) to the end of the
+    walk under ``timing``."""
+    n = timing.end_sample - k1
     long = replace(
         base,
         gait=replace(base.gait, horizon=n),
         footsteps=replace(base.footsteps, swing_speed="all"),
     )
     f = _formulation(long, footsteps_free)
-    schedule = Schedule(mpc.timing, mpc.reference, f.sole, base.robot.safety_margin, f.N, f.m)
-    c = mpc.timing.known(k1)
-    feet = FeetState(
-        unperturbed.footsteps[: c + 1],
-        unperturbed.theta[: c + 1],
-        unperturbed.fine_swing[min(k1 * n_sub, len(unperturbed.fine_swing) - 1)],
-    )
-    values = schedule.parameters(k1, CoMState(x1[:, 0], x1[:, 1]), feet)
+    schedule = Schedule(timing, reference, f.sole, base.robot.safety_margin, f.N, f.m)
+    values = schedule.parameters(k1, state, feet)
     p0 = f.pack(values)
 
     A_w, dg_dstate, g0 = (np.array(v) for v in _lp_functions_cached(long, footsteps_free)(p0))

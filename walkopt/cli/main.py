@@ -29,7 +29,6 @@ from walkopt.simulation.run_files import write_json
 from walkopt.simulation.scenarios import (
     SCENARIOS,
     load_scenario_params,
-    with_mode,
     with_timing,
 )
 
@@ -199,12 +198,27 @@ def cmd_viability(args: argparse.Namespace) -> int:
             f"{mode:8s} bound {bound.max_dv_mps:.4f} m/s ({bound.status}, {bound.samples} samples)"
         )
         if not args.no_tolerance:
-            tol = push_tolerance(with_mode(params, mode), direction, t)
+            tol = push_tolerance(with_timing(params, mode, "fixed"), direction, t)
             out[f"{mode}_max_dv_mps"] = tol.max_dv_mps
             out[f"{mode}_percent_of_bound"] = 100 * tol.max_dv_mps / bound.max_dv_mps
             line += (
                 f", tolerance {tol.max_dv_mps:.4f} m/s = {out[f'{mode}_percent_of_bound']:.1f} %"
             )
+        print(line)
+    if params.gait.step_timing == "adaptive":  # the LP over the next touchdown time too
+        bound = viability_bound(params, direction, t, step_timing=True)
+        out["bound_adaptive_timing_mps"] = bound.max_dv_mps
+        out["bound_adaptive_timing_touchdown_s"] = bound.touchdown_s
+        line = (
+            f"adaptive + step timing bound {bound.max_dv_mps:.4f} m/s ({bound.status}, "
+            f"touchdown {bound.touchdown_s:.2f} s)"
+        )
+        if not args.no_tolerance:
+            tol = push_tolerance(with_timing(params, "adaptive", "adaptive"), direction, t)
+            out["adaptive_timing_max_dv_mps"] = tol.max_dv_mps
+            out["adaptive_timing_percent_of_bound"] = 100 * tol.max_dv_mps / bound.max_dv_mps
+            percent = out["adaptive_timing_percent_of_bound"]
+            line += f", tolerance {tol.max_dv_mps:.4f} m/s = {percent:.1f} %"
         print(line)
     if args.json:
         print(f"wrote {write_json(out, args.json)}")
