@@ -97,6 +97,20 @@ def test_swing_speed_30_holds_with_the_chosen_timing(pushed):
     assert swing_speed_excess(run) <= 1e-9
 
 
+def test_swing_foot_trajectories_follow_the_actual_touchdowns(pushed):
+    from walkopt.wholebody.swing import foot_trajectories
+
+    run, _, _ = pushed
+    feet = foot_trajectories(run, run.fine_times)
+    for j in range(2, len(run.footsteps)):
+        i = int(np.argmin(np.abs(feet.times - run.touchdown_times[j])))
+        foot = 1 if j % 2 == 0 else 0
+        assert feet.in_contact[i, foot]
+        np.testing.assert_allclose(feet.position[i, foot, :2], run.footsteps[j], atol=1e-9)
+        if j == 3:  # the shortened swing: in the air just before its (early) touchdown
+            assert not feet.in_contact[i - 2, foot]
+
+
 @pytest.mark.parametrize(
     "override,fragment",
     [
