@@ -323,8 +323,9 @@ def md_header(measured: list[dict], meta: dict[str, Any]) -> list[str]:
     """Title, machine, and the method: resolution, bisections at DV_MAX, fall reasons."""
     halvings = math.ceil(math.log2(DV_MAX / TOL))  # DV_MAX / 2^halvings <= TOL
     step = DV_MAX / 2**halvings  # m/s, the resolution: results are multiples of it
-    hits = sum(m["max_dv_mps"] >= DV_MAX for m in measured)
-    reasons = Counter(str(m["fall_reason_above"]) for m in measured if m["max_dv_mps"] < DV_MAX)
+    bisections = [m for m in measured if "fall_reason_above" in m]  # not the viability LPs
+    hits = sum(m["max_dv_mps"] >= DV_MAX for m in bisections)
+    reasons = Counter(str(m["fall_reason_above"]) for m in bisections if m["max_dv_mps"] < DV_MAX)
     reason_text = ", ".join(f"`{r}` ({n})" for r, n in reasons.most_common())
     hit_text = (
         "No bisection reached dv_max."
