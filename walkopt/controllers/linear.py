@@ -81,7 +81,6 @@ class WalkingMPC(MPCBase):
         self._predicted: tuple[int, np.ndarray] | None = None  # (k, CoM velocity (2,))
         self._relaxed_now = False
         self._retime: tuple[int, int] | None = None  # (detecting tick, footstep to re-time)
-        self.touchdown_candidates_solved: list[int] = []  # touchdown samples of the last tick
 
     def touchdown_candidates(self, k: int, c: int) -> list[int]:
         """Touchdown samples the tick at ``k`` (c footsteps landed) may choose for F_{c+1}: the
@@ -108,9 +107,7 @@ class WalkingMPC(MPCBase):
 
     def _fits(self, timing: GaitTiming, k: int, c: int) -> bool:
         """Whether the horizon of tick k under ``timing`` refers to at most m future footsteps
-        and stays inside the walk."""
-        if k > timing.end_sample:
-            return False
+        (the formulation has m footstep variables)."""
         future = {
             j
             for i in range(1, self.formulation.N + 1)
@@ -166,20 +163,19 @@ class WalkingMPC(MPCBase):
         qp = formulation.qp(**values)
         r = solver.solve(qp["H"], qp["g"], qp["A"], qp["lba"], qp["uba"])
         candidates = self.touchdown_candidates(k, c) if retiming else []
-        self.touchdown_candidates_solved = candidates
         if len(candidates) > 1:
             cost = self._cost(formulation)
-            best = (float(cost(r.x, formulation.pack(values))) if r.success else np.inf, 0)
+            best = float(cost(r.x, formulation.pack(values))) if r.success else np.inf
             chosen = (self.schedule, values, qp, r)
-            for n, s in enumerate(candidates[1:], start=1):
+            for s in candidates[1:]:
                 schedule = dataclasses.replace(
                     self.schedule, timing=self.timing.with_touchdown(c + 1, s)
                 )
                 v = schedule.parameters(k, state, feet)
                 q = formulation.qp(**v)
                 rq = solver.solve(q["H"], q["g"], q["A"], q["lba"], q["uba"])
-                if rq.success and (f := float(cost(rq.x, formulation.pack(v)))) < best[0]:
-                    best, chosen = (f, n), (schedule, v, q, rq)
+                if rq.success and (f := float(cost(rq.x, formulation.pack(v)))) < best:
+                    best, chosen = f, (schedule, v, q, rq)
             schedule, values, qp, r = chosen
             self.schedule, self.timing = schedule, schedule.timing
         self.last_qp = qp  # kept for benchmarks and QP export; no copy made
