@@ -35,9 +35,13 @@ def test_with_touchdown_shifts_the_later_phases():
         assert GaitTiming(**{**t.__dict__, "delays": (0, 0)}).support(s) == t.support(s)
 
 
-def test_unperturbed_walk_keeps_the_nominal_timing_and_footsteps():
-    fixed = simulate(Params())
-    adaptive = simulate(ADAPTIVE)
+@pytest.mark.parametrize("scenario", ["walk", "turn", "sharp-turn"])
+def test_unperturbed_walk_keeps_the_nominal_timing_and_footsteps(scenario):
+    from walkopt.simulation.scenarios import load_scenario_params
+
+    params = load_scenario_params(scenario)
+    fixed = simulate(params)
+    adaptive = simulate(params.with_overrides({"gait.step_timing": "adaptive"}))
     np.testing.assert_array_equal(adaptive.touchdown_times, fixed.touchdown_times)
     np.testing.assert_allclose(adaptive.footsteps, fixed.footsteps, atol=1e-9, rtol=0)
     assert adaptive.timing.delays == ()
