@@ -26,7 +26,18 @@ from walkopt.config import Params, load_params
 from walkopt.exceptions import ConfigError, WalkoptError
 from walkopt.gait.feasibility import MAX_HORIZON, check_walkable
 from walkopt.simulation.run_files import write_json
-from walkopt.simulation.scenarios import SCENARIOS, load_scenario_params, with_mode
+from walkopt.simulation.scenarios import (
+    SCENARIOS,
+    load_scenario_params,
+    with_timing,
+)
+
+# push-tolerance's three controllers: (JSON key prefix, footsteps.mode, gait.step_timing).
+CONTROLLERS_WITH_TIMING = (
+    ("fixed", "fixed", "fixed"),
+    ("adaptive", "adaptive", "fixed"),
+    ("adaptive_timing", "adaptive", "adaptive"),
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -83,15 +94,17 @@ def cmd_push_tolerance(args: argparse.Namespace) -> int:
     params = _params(args)
     direction = DIRECTIONS[args.direction]
     out: dict = {"direction": args.direction, "direction_deg": direction}
-    for mode in ("fixed", "adaptive"):
-        progress(f"push tolerance, {mode} footsteps:")
-        tol = push_tolerance(with_mode(params, mode), direction, args.time, progress=progress)
-        out[f"{mode}_max_dv_mps"] = tol.max_dv_mps
-        out[f"{mode}_mass_ratio"] = tol.mass_ratio
-        out[f"{mode}_fall_reason_above"] = tol.first_fall_reason
-    out["ratio"] = (
-        out["adaptive_max_dv_mps"] / out["fixed_max_dv_mps"] if out["fixed_max_dv_mps"] else None
-    )
+    # The baselines keep the nominal timing whatever gait.step_timing says.
+    for key, mode, timing in CONTROLLERS_WITH_TIMING:
+        progress(f"push tolerance, {key.replace('_', ' ')}:")
+        run = with_timing(params, mode, timing)
+        tol = push_tolerance(run, direction, args.time, progress=progress)
+        out[f"{key}_max_dv_mps"] = tol.max_dv_mps
+        out[f"{key}_mass_ratio"] = tol.mass_ratio
+        out[f"{key}_fall_reason_above"] = tol.first_fall_reason
+    fixed = out["fixed_max_dv_mps"]
+    out["ratio"] = out["adaptive_max_dv_mps"] / fixed if fixed else None
+    out["ratio_adaptive_timing"] = out["adaptive_timing_max_dv_mps"] / fixed if fixed else None
     out["push_time_s"] = params.push.time if args.time is None else args.time
     out["parameters"] = params.to_dict()
     print(
@@ -99,6 +112,8 @@ def cmd_push_tolerance(args: argparse.Namespace) -> int:
         f"(r = {out['fixed_mass_ratio']:.3f}), adaptive {out['adaptive_max_dv_mps']:.3f} m/s "
         f"(r = {out['adaptive_mass_ratio']:.3f}), ratio "
         + (f"{out['ratio']:.2f}" if out["ratio"] else "-")
+        + f", adaptive with step timing {out['adaptive_timing_max_dv_mps']:.3f} m/s, ratio "
+        + (f"{out['ratio_adaptive_timing']:.2f}" if out["ratio_adaptive_timing"] else "-")
     )
     if args.json:
         print(f"wrote {write_json(out, args.json)}")
@@ -180,12 +195,27 @@ def cmd_viability(args: argparse.Namespace) -> int:
             f"{mode:8s} bound {bound.max_dv_mps:.4f} m/s ({bound.status}, {bound.samples} samples)"
         )
         if not args.no_tolerance:
-            tol = push_tolerance(with_mode(params, mode), direction, t)
+            tol = push_tolerance(with_timing(params, mode, "fixed"), direction, t)
             out[f"{mode}_max_dv_mps"] = tol.max_dv_mps
             out[f"{mode}_percent_of_bound"] = 100 * tol.max_dv_mps / bound.max_dv_mps
             line += (
                 f", tolerance {tol.max_dv_mps:.4f} m/s = {out[f'{mode}_percent_of_bound']:.1f} %"
             )
+        print(line)
+    if params.gait.step_timing == "adaptive":  # the LP over the next touchdown time too
+        bound = viability_bound(params, direction, t, step_timing=True)
+        out["bound_adaptive_timing_mps"] = bound.max_dv_mps
+        out["bound_adaptive_timing_touchdown_s"] = bound.touchdown_s
+        line = (
+            f"adaptive + step timing bound {bound.max_dv_mps:.4f} m/s ({bound.status}, "
+            f"touchdown {bound.touchdown_s:.2f} s)"
+        )
+        if not args.no_tolerance:
+            tol = push_tolerance(with_timing(params, "adaptive", "adaptive"), direction, t)
+            out["adaptive_timing_max_dv_mps"] = tol.max_dv_mps
+            out["adaptive_timing_percent_of_bound"] = 100 * tol.max_dv_mps / bound.max_dv_mps
+            percent = out["adaptive_timing_percent_of_bound"]
+            line += f", tolerance {tol.max_dv_mps:.4f} m/s = {percent:.1f} %"
         print(line)
     if args.json:
         print(f"wrote {write_json(out, args.json)}")
@@ -225,6 +255,8 @@ def cmd_studies(args: argparse.Namespace) -> int:
     from walkopt.analysis.paper_studies import QUICK, STUDIES, run_studies
 
     names = QUICK if args.quick else tuple(STUDIES)
+    if args.only:
+        names = tuple(n.strip() for n in args.only.split(","))
     for p in run_studies(load_params(), Path(args.out), names, args.workers, progress):
         print(f"wrote {p}")
     return 0
@@ -354,6 +386,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("studies", help="the push-tolerance studies of docs/reproduction.md")
     p.add_argument("--out", required=True, help="folder (also holds the resumable results)")
     p.add_argument("--quick", action="store_true", help="study 1 (defaults) only")
+    p.add_argument("--only", default=None, help="comma-separated studies, e.g. step_timing")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
     p.set_defaults(func=cmd_studies)
 

@@ -17,7 +17,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from walkopt.gait.timing import GaitTiming
 from walkopt.geometry.sole import Sole, convex_hull, rotation, signed_distances
 from walkopt.simulation.closed_loop import SimulationResult
 
@@ -39,7 +38,7 @@ class FallReport:
 def margin_distances(result: SimulationResult) -> np.ndarray:
     """(K,) signed distance of the CoP at each tick k >= 1 to the QP's (shrunk) polygon [m]."""
     p = result.params
-    timing, sole = GaitTiming.from_params(p.gait), Sole.from_robot(p.robot)
+    timing, sole = result.timing, Sole.from_robot(p.robot)
     offsets = sole.shrunk(p.robot.safety_margin)
     out = []
     for k in range(1, len(result.states)):
@@ -61,7 +60,7 @@ def margin_distances(result: SimulationResult) -> np.ndarray:
 def fine_supports(result: SimulationResult) -> list[tuple[int, ...]]:
     """(F,) the footsteps supporting the robot at each fine time: the sample's support at a
     sample time, the interval's (both feet in a double support) between samples."""
-    timing = GaitTiming.from_params(result.params.gait)
+    timing = result.timing
     T, n = timing.T, len(result.footsteps)
     out = []
     for t in result.fine_times:
@@ -84,6 +83,23 @@ def sole_distances(result: SimulationResult) -> np.ndarray:
         verts = np.vstack([sole.world_vertices(result.footsteps[j], result.theta[j]) for j in key])
         out[idx] = signed_distances(result.fine_cop[idx], convex_hull(verts))
     return out
+
+
+def swing_speed_excess(result: SimulationResult) -> float:
+    """Largest excess [m/s] of the swing foot's speed over (30)'s limit on the fine grid, forward
+    and lateral in the frame of the footstep it goes to (<= 0: (30) held by every swing)."""
+    v_max = np.asarray(result.params.robot.max_swing_speed)
+    dt = np.diff(result.fine_times)
+    step = result.fine_swing_step
+    same = (step[1:] == step[:-1]) & (dt > 0)
+    theta = np.concatenate([result.theta, result.reference_theta[len(result.theta) :]])
+    worst = -float(v_max.max())
+    for i in np.nonzero(same)[0]:
+        j = int(step[i])
+        yaw = theta[j] if j < len(theta) else theta[-1]
+        v = rotation(yaw).T @ (result.fine_swing[i + 1] - result.fine_swing[i]) / dt[i]
+        worst = max(worst, float(np.max(np.abs(v) - v_max)))
+    return worst
 
 
 def footstep_deviations(result: SimulationResult) -> np.ndarray:
@@ -128,7 +144,7 @@ def judge_fall(
             )
         )
     if unperturbed is not None and result.push is not None:
-        timing = GaitTiming.from_params(p.gait)
+        timing = result.timing
         t_check = result.push.time + p.simulation.return_after_steps * timing.n_cycle * timing.T
         k = min(int(round(t_check / timing.T)), len(unperturbed.states) - 1)
         if k < len(result.states):
@@ -146,7 +162,7 @@ def judge_fall(
 def summarize(result: SimulationResult, unperturbed: SimulationResult | None = None) -> dict:
     """The JSON summary of a run (keys documented in the README)."""
     p = result.params
-    timing = GaitTiming.from_params(p.gait)
+    timing = result.timing
     sole_d = sole_distances(result)
     margin_d = margin_distances(result)
     fall = judge_fall(result, unperturbed, sole_d)

@@ -127,3 +127,12 @@ def heading_at(params: Params, t: float) -> float:
 def with_mode(params: Params, mode: str) -> Params:
     """``params`` with ``footsteps.mode`` set to ``adaptive``, ``fixed`` or ``nonlinear``."""
     return replace(params, footsteps=replace(params.footsteps, mode=mode))
+
+
+def with_timing(params: Params, mode: str, step_timing: str) -> Params:
+    """``params`` with ``footsteps.mode`` and ``gait.step_timing`` (``fixed`` | ``adaptive``)."""
+    return replace(
+        params,
+        footsteps=replace(params.footsteps, mode=mode),
+        gait=replace(params.gait, step_timing=step_timing),
+    )
