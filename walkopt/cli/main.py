@@ -52,6 +52,12 @@ def _params(args: argparse.Namespace) -> Params:
     return check_walkable(load_params(args.config, args.set))
 
 
+def _json(args: argparse.Namespace, data: dict) -> None:
+    """Write ``data`` to ``--json`` when it was given (the path was checked when parsed)."""
+    if args.json:
+        print(f"wrote {write_json(data, args.json)}")
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     from walkopt.analysis.scenario_run import run_scenario, write_run
 
@@ -83,8 +89,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.out:
         for p in write_run(result, args.out):
             print(f"wrote {p}")
-    if args.json:
-        print(f"wrote {write_json(s, args.json)}")
+    _json(args, s)
     return 0
 
 
@@ -115,8 +120,7 @@ def cmd_push_tolerance(args: argparse.Namespace) -> int:
         + f", adaptive with step timing {out['adaptive_timing_max_dv_mps']:.3f} m/s, ratio "
         + (f"{out['ratio_adaptive_timing']:.2f}" if out["ratio_adaptive_timing"] else "-")
     )
-    if args.json:
-        print(f"wrote {write_json(out, args.json)}")
+    _json(args, out)
     return 0
 
 
@@ -157,8 +161,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     print(c_table(result["c"], result["peers"]))
     if args.plot:
         print(f"wrote {plot_horizons(result['c'], args.plot)}")
-    if args.json:
-        print(f"wrote {write_json(result, args.json)}")
+    _json(args, result)
     return 0
 
 
@@ -175,8 +178,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         )
     if "figure" in result:
         print(f"wrote {result['figure']}")
-    if args.json:
-        print(f"wrote {write_json(result, args.json)}")
+    _json(args, result)
     return 0
 
 
@@ -217,8 +219,7 @@ def cmd_viability(args: argparse.Namespace) -> int:
             percent = out["adaptive_timing_percent_of_bound"]
             line += f", tolerance {tol.max_dv_mps:.4f} m/s = {percent:.1f} %"
         print(line)
-    if args.json:
-        print(f"wrote {write_json(out, args.json)}")
+    _json(args, out)
     return 0
 
 
@@ -233,8 +234,7 @@ def cmd_map(args: argparse.Namespace) -> int:
     for f in result.get("figures", []):
         print(f"wrote {f}")
     print(f"wrote {out / 'map.csv'}")
-    if args.json:
-        print(f"wrote {write_json(result, args.json)}")
+    _json(args, result)
     return 0
 
 
