@@ -156,6 +156,7 @@ def test_every_command_ends_cleanly(base, capsys, data):
         (["simulate", "--set", "gait.steps=100000"], "gait.steps"),
         (["simulate", "--set", "robot.sole=[[0.1,0.05],[0.1]]"], "robot.sole"),
         (["simulate", "--set", "solver.backend=c", "--set", "solver.name=osqp"], "solver.name"),
+        (["simulate", "--scenario", "lateral-push", "--set", "push.time=1e308"], "push.time"),
     ],
 )
 def test_regressions_are_one_line(argv, fragment, capsys):

@@ -127,6 +127,8 @@ def check_push_time(params: Params, time: float) -> tuple[int, int]:
     )
     if not isinstance(time, (int, float, np.number)) or not math.isfinite(time):
         raise ConfigError("push.time", time, allowed)
+    if time > last + T:  # far outside (e.g. 1e308 s): refused before the grid index overflows
+        raise ConfigError("push.time", time, allowed)
     k, i = push_instant(time, T, n_sub)
     if time < first - TIME_TOL_S or k * n_sub + i > round(last / T) * n_sub:
         raise ConfigError("push.time", time, allowed)
