@@ -15,7 +15,9 @@ from walkopt.controllers.plan import Plan
 from walkopt.formulation import Formulation
 from walkopt.formulation.constraints import ConstraintSet
 from walkopt.gait.feasibility import check_walkable
+from walkopt.gait.planner import ReferenceSteps
 from walkopt.gait.schedule import FeetState, Schedule
+from walkopt.gait.timing import GaitTiming
 from walkopt.model.dynamics import CoMState
 
 
@@ -33,9 +35,17 @@ class MPCBase:
         self.extra_constraints = tuple(extra_constraints)
         self.formulation = formulation
         self.schedule = Schedule.from_params(params, formulation.sole, formulation.N, formulation.m)
-        self.timing = self.schedule.timing
-        self.reference = self.schedule.reference
         self._last: tuple[int, int, np.ndarray] | None = None  # (k, c, w) of the last solution
+
+    @property
+    def timing(self) -> GaitTiming:
+        """The gait timing of the current run (the schedule's: a tick may move a touchdown)."""
+        return self.schedule.timing
+
+    @property
+    def reference(self) -> ReferenceSteps:
+        """The planned reference footsteps."""
+        return self.schedule.reference
 
     @property
     def footsteps_free(self) -> bool:

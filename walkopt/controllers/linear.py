@@ -76,7 +76,6 @@ class WalkingMPC(MPCBase):
     def reset(self) -> None:
         super().reset()
         self.schedule = self._nominal_schedule
-        self.timing = self.schedule.timing
         self._relax_until = -1  # relaxed while fewer footsteps than this have landed
         self._predicted: tuple[int, np.ndarray] | None = None  # (k, CoM velocity (2,))
         self._relaxed_now = False
@@ -177,7 +176,7 @@ class WalkingMPC(MPCBase):
                 if rq.success and (f := float(cost(rq.x, formulation.pack(v)))) < best:
                     best, chosen = f, (schedule, v, q, rq)
             schedule, values, qp, r = chosen
-            self.schedule, self.timing = schedule, schedule.timing
+            self.schedule = schedule
         self.last_qp = qp  # kept for benchmarks and QP export; no copy made
         plan = self.make_plan(k, c, values, r.x, r.success, r.status, start)
         self._predicted = (k + 1, plan.com_velocity[0].copy())

@@ -125,11 +125,9 @@ def check_push_time(params: Params, time: float) -> tuple[int, int]:
         f"{first:g} <= time <= {last:g} s (from the start of the walk to its last MPC decision, "
         f"sample {round(last / T)})"
     )
-    if not isinstance(time, (int, float, np.number)) or not math.isfinite(time):
+    # The instant a push acts at is at or after its time, so "the instant is at or before the last
+    # decision" is "time <= last" (within the tolerance): checked on the time, before any index.
+    ok = isinstance(time, (int, float, np.number)) and math.isfinite(time)
+    if not (ok and first - TIME_TOL_S <= time <= last + TIME_TOL_S):
         raise ConfigError("push.time", time, allowed)
-    if time > last + T:  # far outside (e.g. 1e308 s): refused before the grid index overflows
-        raise ConfigError("push.time", time, allowed)
-    k, i = push_instant(time, T, n_sub)
-    if time < first - TIME_TOL_S or k * n_sub + i > round(last / T) * n_sub:
-        raise ConfigError("push.time", time, allowed)
-    return k, i
+    return push_instant(time, T, n_sub)
