@@ -94,8 +94,7 @@ static int compress(walkopt_lmpc_workspace *ws) {
     return 1;
 }
 
-/* The tick's parameters, column-major, in the order of walkopt_qp_data's inputs. */
-static void parameters(const walkopt_lmpc_input *in, double *p) {
+void walkopt_lmpc_parameters(const walkopt_lmpc_input *in, double *p) {
     const int k = in->sample, c = in->n_landed - 1;
     double *x_hat = p + WALKOPT_P_X_HAT, *y_hat = p + WALKOPT_P_Y_HAT;
     double *offset = p + WALKOPT_P_SUPPORT_OFFSET, *weights = p + WALKOPT_P_SUPPORT_WEIGHTS;
@@ -204,7 +203,7 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
         !finite_all(in->footsteps, 3 * (size_t)in->n_landed) ||
         !finite_all(in->reference, 3 * (size_t)in->n_reference))
         return WALKOPT_BAD_INPUT;
-    parameters(in, ws->param);
+    walkopt_lmpc_parameters(in, ws->param);
     for (i = 0; i < WALKOPT_CASADI_ARG; ++i) arg[i] = ws->param + walkopt_param_start[i];
     res[0] = ws->g;
     res[1] = ws->lba;

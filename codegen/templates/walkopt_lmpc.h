@@ -87,6 +87,10 @@ int walkopt_lmpc_init(walkopt_lmpc_workspace *ws);
 int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
                       walkopt_lmpc_output *out);
 
+/* The tick's QP parameters p (WALKOPT_NP doubles, column-major, in the order of
+ * walkopt_qp_data's inputs) from a checked input: what walkopt_lmpc_step feeds the QP data. */
+void walkopt_lmpc_parameters(const walkopt_lmpc_input *in, double *p);
+
 /* sizeof(walkopt_lmpc_workspace), for callers that allocate it themselves (e.g. Python). */
 unsigned long walkopt_lmpc_workspace_size(void);
 
