@@ -8,7 +8,8 @@ only a C99 compiler and libm.
 - ``walkopt_tables.h``: sizes, the gait's support schedule (which footsteps support each sample,
   lift-off and touchdown samples), the sole, J, the reference footsteps of the configuration
   (used by ``main.c``), and per gait phase the dual matrix G = A H⁻¹ Aᵀ of the solver (below).
-- ``walkopt_lmpc.c/.h``, ``wqp.c/.h``, ``main.c``, ``Makefile``, ``CMakeLists.txt``: copied from
+- ``walkopt_lmpc.c/.h``, ``walkopt_loop.c/.h`` (a whole closed-loop run around the tick, for
+  fast sweeps), ``wqp.c/.h``, ``main.c``, ``Makefile``, ``CMakeLists.txt``: copied from
   ``codegen/templates`` and ``codegen/solver``. Generated files are never edited by hand.
 """
 
@@ -34,7 +35,8 @@ ROOT = Path(__file__).parent / "sources"
 # Above this many nonzeros of G in all (a double and an int each), the per-phase tables are left
 # out (the solver then forms the columns of G it needs at run time).
 MAX_GRAM_NONZEROS = 1_000_000
-TEMPLATES = ("walkopt_lmpc.h", "walkopt_lmpc.c", "main.c", "Makefile", "CMakeLists.txt")
+TEMPLATES = ("walkopt_lmpc.h", "walkopt_lmpc.c", "walkopt_loop.h", "walkopt_loop.c", "main.c",
+             "Makefile", "CMakeLists.txt")  # fmt: skip
 
 
 def _array(name: str, values: np.ndarray, ctype: str = "double", rows: bool = False) -> str:
