@@ -49,8 +49,10 @@ def run_sweep(
     workers: int | None = None,
     scheduler: str | None = None,
     progress: Callable[[str], None] | None = None,
+    loop: str = "auto",
 ) -> dict:
-    """Evaluate the grid; write ``sweep.csv``, ``sweep.png`` and the resumable results in ``out``."""
+    """Evaluate the grid; write ``sweep.csv``, ``sweep.png`` and the resumable results in ``out``.
+    ``loop``: the closed loop of the runs (auto | fast | python); each row says which ran."""
     grid = parse_grid(specs)
     for c in controllers:
         if c not in CONTROLLERS:
@@ -60,18 +62,19 @@ def run_sweep(
     for combo in combos:
         overrides = tuple(f"{k}={v}" for (k, _), v in zip(grid, combo, strict=True))
         params.with_overrides(dict(parse_override(o) for o in overrides))  # validate early
-        points += [Point(c, direction_deg, push_time, overrides) for c in controllers]
+        points += [Point(c, direction_deg, push_time, overrides, loop) for c in controllers]
     out.mkdir(parents=True, exist_ok=True)
     rows = run_points(points, params, out / "sweep_points.jsonl", workers, scheduler, progress)
     keys = [k for k, _ in grid]
     csv_path = out / "sweep.csv"
     with open(csv_path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow([*keys, "controller", "direction_deg", "push_time_s", "max_dv_mps", "seconds"])
+        w.writerow([*keys, "controller", "direction_deg", "push_time_s", "max_dv_mps", "seconds",
+                    "loop"])  # fmt: skip
         for p, r in zip(points, rows, strict=True):
             values = [o.partition("=")[2] for o in p.overrides]
             w.writerow([*values, p.kind, p.direction_deg, p.push_time,
-                        f"{r['max_dv_mps']:.6g}", f"{r['seconds']:.3f}"])  # fmt: skip
+                        f"{r['max_dv_mps']:.6g}", f"{r['seconds']:.3f}", r.get("loop")])  # fmt: skip
     fig, ax = plt.subplots(figsize=(7, 4.5))
     first, others = grid[0], grid[1:]
     x = [float(parse_override(f"{first[0]}={v}")[1]) for v in first[1]]
@@ -97,9 +100,10 @@ def run_sweep(
     png = out / "sweep.png"
     fig.savefig(png, dpi=120)
     plt.close(fig)
-    lines = ["| " + " | ".join([*keys, "controller", "max dv [m/s]"]) + " |",
-             "|" + "---|" * (len(keys) + 2)]  # fmt: skip
+    lines = ["| " + " | ".join([*keys, "controller", "max dv [m/s]", "loop"]) + " |",
+             "|" + "---|" * (len(keys) + 3)]  # fmt: skip
     for p, r in zip(points, rows, strict=True):
         values = [o.partition("=")[2] for o in p.overrides]
-        lines.append("| " + " | ".join([*values, p.kind, f"{r['max_dv_mps']:.4f}"]) + " |")
+        cells = [*values, p.kind, f"{r['max_dv_mps']:.4f}", str(r.get("loop"))]
+        lines.append("| " + " | ".join(cells) + " |")
     return {"rows": rows, "table": "\n".join(lines) + "\n", "files": [csv_path, png]}

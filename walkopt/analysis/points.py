@@ -20,6 +20,7 @@ from walkopt.analysis.controller_kinds import controller_params
 from walkopt.analysis.push_tolerance import push_tolerance
 from walkopt.analysis.viability import viability_bound
 from walkopt.config import Params, parse_override
+from walkopt.simulation.fast_loop import choose_loop
 from walkopt.simulation.push import Push, check_push_time
 
 # name -> footsteps free; "bound-timing" also enumerates the next touchdown (step timing).
@@ -43,18 +44,22 @@ CODE_SOURCES = (
     "analysis/push_tolerance.py",
     "analysis/viability.py",
 )
+# The C sources (codegen/: templates, solver) compute points too: hashed with the Python ones.
+C_SOURCES = ("codegen/sources",)
 
 
 @dataclass(frozen=True)
 class Point:
     """One computation. ``kind`` is a controller (fixed | adaptive | relaxed | nonlinear | timing)
     for a push tolerance, or bound-adaptive | bound-fixed | bound-timing for a viability bound. ``overrides`` are the
-    ``section.key=value`` settings of this point (parameter sweeps)."""
+    ``section.key=value`` settings of this point (parameter sweeps). ``loop``: the closed loop of a
+    push tolerance's runs, auto | fast | python (:func:`~walkopt.simulation.fast_loop.choose_loop`)."""
 
     kind: str
     direction_deg: float
     push_time: float
     overrides: tuple[str, ...] = ()
+    loop: str = "auto"
 
     @property
     def label(self) -> str:
@@ -64,13 +69,15 @@ class Point:
 
 @functools.cache
 def code_version() -> str:
-    """SHA-256 (16 hex digits) of the walkopt sources in :data:`CODE_SOURCES`."""
+    """SHA-256 (16 hex digits) of the walkopt sources in :data:`CODE_SOURCES` and the C sources
+    in :data:`C_SOURCES`."""
     root = Path(__file__).resolve().parents[1]
     digest = hashlib.sha256()
+    c_files = [f for e in C_SOURCES for f in sorted((root / e).rglob("*.[ch]"))]
     for entry in CODE_SOURCES:
         path = root / entry
         files = sorted(path.rglob("*.py")) if path.is_dir() else [path]
-        for f in files:
+        for f in files + (c_files if entry == "codegen" else []):
             digest.update(f.relative_to(root).as_posix().encode() + b"\0")
             digest.update(f.read_bytes() + b"\0")
     return digest.hexdigest()[:16]
@@ -94,14 +101,26 @@ def check_point(point: Point, base: dict) -> None:
     Push.from_direction(point.push_time, point.direction_deg, 0.0)
 
 
+def point_loop(point: Point, base: dict) -> str:
+    """The closed loop that computes ``point``: fast | python (a bound's unperturbed run is the
+    Python loop's)."""
+    if point.kind in BOUNDS:
+        return "python"
+    return choose_loop(resolved_params(point, base), point.loop)
+
+
 def point_key(point: Point, base: dict, code: str | None = None) -> str:
-    """The result key of ``point``: a hash of the point, its :func:`resolved_params` and the
-    code version (default :func:`code_version`)."""
+    """The result key of ``point``: a hash of the point, its :func:`resolved_params`, the loop
+    that computes it (:func:`point_loop`: the two solve with different solvers) and the code
+    version (default :func:`code_version`)."""
     payload = {
         "point": [point.kind, point.direction_deg, point.push_time, list(point.overrides)],
         "params": resolved_params(point, base).to_dict(),
         "code": code_version() if code is None else code,
     }
+    loop = point_loop(point, base)
+    if loop != "python":  # keys of Python-loop points as before the fast loop existed
+        payload["loop"] = loop
     text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
@@ -118,9 +137,12 @@ def evaluate(point: Point, base: dict) -> dict:
             footsteps_free=BOUNDS[point.kind],
             step_timing=point.kind == "bound-timing",
         )
-        value, extra = b.max_dv_mps, {"status": b.status}
+        value, extra = b.max_dv_mps, {"status": b.status, "loop": "python"}
     else:
-        tol = push_tolerance(params, point.direction_deg, point.push_time, bar=False)
-        value, extra = tol.max_dv_mps, {"fall_reason_above": tol.first_fall_reason}
+        tol = push_tolerance(
+            params, point.direction_deg, point.push_time, bar=False, loop=point.loop
+        )
+        value = tol.max_dv_mps
+        extra = {"fall_reason_above": tol.first_fall_reason, "loop": tol.loop, "runs": tol.runs}
     return {**asdict(point), "overrides": list(point.overrides), "max_dv_mps": value,
             "seconds": time.perf_counter() - start, **extra}  # fmt: skip

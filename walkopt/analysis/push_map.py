@@ -25,9 +25,13 @@ BOUND_OF = {"fixed": "bound-fixed", "adaptive": "bound-adaptive", "relaxed": "bo
 
 
 def map_points(
-    kinds: Iterable[str], directions: int = 16, push_times: Iterable[float] = ()
+    kinds: Iterable[str],
+    directions: int = 16,
+    push_times: Iterable[float] = (),
+    loop: str = "auto",
 ) -> list[Point]:
-    """Points of a push-recovery map: ``directions`` evenly spread over 360°, each push time."""
+    """Points of a push-recovery map: ``directions`` evenly spread over 360°, each push time;
+    ``loop`` the closed loop of the controllers' runs (auto | fast | python)."""
     kinds = list(kinds)
     for k in kinds:
         if k not in (*CONTROLLERS, *BOUNDS):
@@ -36,7 +40,7 @@ def map_points(
         raise ConfigError("--directions", directions, "an integer >= 1")
     angles = [round(360.0 * i / directions, 6) for i in range(directions)]
     # Grouped by push time so that a worker reuses its cached long-horizon formulation.
-    return [Point(k, a, t) for t in push_times for k in kinds for a in angles]
+    return [Point(k, a, t, loop=loop) for t in push_times for k in kinds for a in angles]
 
 
 def cycle_push_times(params: Params, cycle: int = 2) -> list[float]:
@@ -57,18 +61,21 @@ def run_map(
     workers: int | None = None,
     scheduler: str | None = None,
     progress: Callable[[str], None] | None = None,
+    loop: str = "auto",
 ) -> dict:
     """Tolerance [m/s] of each controller (and the bounds) on the grid; tables and plots in ``out``.
 
     Returns a dict with ``directions_deg``, ``push_times_s``, ``grid[kind]`` (times × directions),
-    the per-controller percentage of its bound, the ratio adaptive/fixed per direction, and the
-    wall time.
+    the per-controller percentage of its bound, the ratio adaptive/fixed per direction, the wall
+    time, ``loops`` (the closed loop each controller ran: fast | python, ``loop`` asking auto |
+    fast | python), and per kind the seconds its points took (``seconds_by_kind``, summed over
+    workers) and the closed-loop runs of its bisections (``runs_by_kind``).
     """
     times = list(push_times) if push_times else cycle_push_times(params)
     kinds = list(controllers)
     if bounds:
         kinds += sorted({BOUND_OF[c] for c in controllers if c in BOUND_OF})
-    points = map_points(kinds, directions, times)
+    points = map_points(kinds, directions, times, loop)
     start = time.perf_counter()
     results_file = out / "map_points.jsonl" if out is not None else None
     rows = run_points(points, params, results_file, workers, scheduler, progress)
@@ -83,6 +90,22 @@ def run_map(
         "grid": {k: v.tolist() for k, v in grid.items()},
         "wall_time_s": wall,
         "points": len(points),
+        "loops": {
+            c: "/".join(
+                sorted(
+                    {str(r.get("loop")) for p, r in zip(points, rows, strict=True) if p.kind == c}
+                )
+            )
+            for c in controllers
+        },
+        "seconds_by_kind": {
+            k: sum(r["seconds"] for p, r in zip(points, rows, strict=True) if p.kind == k)
+            for k in kinds
+        },
+        "runs_by_kind": {
+            k: sum(r.get("runs", 0) for p, r in zip(points, rows, strict=True) if p.kind == k)
+            for k in kinds
+        },
     }
     percent = {}
     for c in controllers:
@@ -138,6 +161,8 @@ def map_table(result: dict) -> str:
             f"max {pct['max']:.1f} %)"
         )
     lines.append(f"- {result['points']} points in {result['wall_time_s']:.0f} s")
+    for k, loop in result.get("loops", {}).items():
+        lines.append(f"- {k}: {loop} loop")
     return "\n".join(lines) + "\n"
 
 

@@ -3,6 +3,13 @@
 For a push direction and time, a run with velocity change ``dv`` is recovered when
 :func:`walkopt.simulation.metrics.judge_fall` finds no fall. Recovery is assumed monotone in ``dv``
 (checked at the bracket ends); the bisection stops when the bracket is narrower than ``tol``.
+
+The runs go through the fast loop (:mod:`walkopt.simulation.fast_loop`: the closed loop and the fall
+judgement in C, each run stopped at its first fall event and resumed from the run up to the push,
+which every push size shares) when it supports the controller and a C compiler is present
+(``loop="auto"``), else through the Python loop (:func:`~walkopt.simulation.closed_loop.simulate`,
+the reference). The fast loop solves with the generated C MPC, the Python loop with
+``solver.backend``; :attr:`Tolerance.loop` says which ran.
 """
 
 from __future__ import annotations
@@ -16,6 +23,7 @@ from walkopt.config import Params
 from walkopt.controllers import MPCBase, make_mpc
 from walkopt.exceptions import ConfigError
 from walkopt.simulation.closed_loop import SimulationResult, simulate
+from walkopt.simulation.fast_loop import FastLoop, choose_loop
 from walkopt.simulation.metrics import judge_fall, sole_distances
 from walkopt.simulation.progress import progress_bar
 from walkopt.simulation.push import Push, check_push_time, mass_ratio_of_dv
@@ -27,12 +35,14 @@ TOL = 0.005  # m/s, the bisection stops once the bracket is narrower
 @dataclass(frozen=True)
 class Tolerance:
     """Attributes: max_dv_mps, the largest recovered velocity change [m/s]; mass_ratio, the ball
-    mass ratio giving it; first_fall_reason, why the smallest failing push fell; runs."""
+    mass ratio giving it; first_fall_reason, why the smallest failing push fell; runs; loop, the
+    closed loop that ran them (fast | python)."""
 
     max_dv_mps: float
     mass_ratio: float
     first_fall_reason: str | None
     runs: int
+    loop: str = "python"
 
 
 @functools.lru_cache(maxsize=16)
@@ -43,15 +53,25 @@ def controller(params: Params) -> tuple[MPCBase, SimulationResult]:
     return mpc, simulate(params, mpc=mpc)
 
 
+@functools.lru_cache(maxsize=16)
+def fast_controller(params: Params) -> tuple[FastLoop, SimulationResult]:
+    """The fast loop of ``params`` and its unperturbed run, built once per process."""
+    fast = FastLoop(params)
+    return fast, fast.simulate()
+
+
 def recovers(
     params: Params,
     push: Push,
-    mpc: MPCBase,
+    mpc: MPCBase | FastLoop,
     unperturbed: SimulationResult,
 ) -> tuple[bool, str | None]:
-    """(recovered, fall reason) of one pushed run."""
-    result = simulate(params, push, mpc=mpc)
-    fall = judge_fall(result, unperturbed, sole_distances(result))
+    """(recovered, fall reason) of one pushed run, in the fast loop when ``mpc`` is one."""
+    if isinstance(mpc, FastLoop):
+        fall = mpc.judge(push, unperturbed)
+    else:
+        result = simulate(params, push, mpc=mpc)
+        fall = judge_fall(result, unperturbed, sole_distances(result))
     return (not fall.fell), fall.reason
 
 
@@ -64,17 +84,20 @@ def push_tolerance(
     progress: Callable[[str], None] | None = None,
     *,
     bar: bool | None = None,
+    loop: str = "auto",
 ) -> Tolerance:
     """Bisect the largest recoverable ``dv`` in [0, dv_max] [m/s] for one controller.
 
     Progress: a bar on stderr when it is a terminal (``bar=None``; ``False``: never); when there is
-    no bar, ``progress`` (if given) receives one line per run instead.
+    no bar, ``progress`` (if given) receives one line per run instead. ``loop``: auto | fast |
+    python (:func:`~walkopt.simulation.fast_loop.choose_loop`).
 
     Raises:
         ConfigError: a push time outside :func:`~walkopt.simulation.push.push_window`, a direction
             that is not finite, ``dv_max`` or ``tol`` not a finite positive number (checked before
-            any computation).
+            any computation); ``loop="fast"`` for a controller the fast loop does not support.
     """
+    which = choose_loop(params, loop)
     t = params.push.time if push_time is None else push_time
     check_push_time(params, t)
     Push.from_direction(t, direction_deg, 0.0)  # checks the direction
@@ -82,7 +105,7 @@ def push_tolerance(
         raise ConfigError("dv_max", dv_max, "a finite number > 0 [m/s]")
     if not isinstance(tol, (int, float)) or not 0 < tol < math.inf:
         raise ConfigError("tol", tol, "a finite number > 0 [m/s]")
-    mpc, unperturbed = controller(params)
+    mpc, unperturbed = fast_controller(params) if which == "fast" else controller(params)
     lo, hi, runs, reason = 0.0, dv_max, 0, None
     total = 1 + max(0, math.ceil(math.log2(dv_max / tol)))
     label = f"{params.footsteps.mode} {direction_deg:g} deg"
@@ -91,7 +114,7 @@ def push_tolerance(
         runs += 1
         shown.update()
         if ok:
-            return Tolerance(hi, mass_ratio_of_dv(hi, params.robot.gravity), None, runs)
+            return Tolerance(hi, mass_ratio_of_dv(hi, params.robot.gravity), None, runs, which)
         reason = why
         while hi - lo > tol:
             mid = (lo + hi) / 2
@@ -108,4 +131,4 @@ def push_tolerance(
                     f"  {params.footsteps.mode:8s} dir {direction_deg:5.1f} deg: "
                     f"[{lo:.3f}, {hi:.3f}] m/s after {runs} runs"
                 )
-    return Tolerance(lo, mass_ratio_of_dv(lo, params.robot.gravity), reason, runs)
+    return Tolerance(lo, mass_ratio_of_dv(lo, params.robot.gravity), reason, runs, which)

@@ -25,6 +25,7 @@ from walkopt.cli.view import add_view_parser
 from walkopt.config import Params, load_params
 from walkopt.exceptions import ConfigError, WalkoptError
 from walkopt.gait.feasibility import MAX_HORIZON, check_walkable
+from walkopt.simulation.fast_loop import LOOPS
 from walkopt.simulation.run_files import write_json
 from walkopt.simulation.scenarios import (
     SCENARIOS,
@@ -56,6 +57,15 @@ def _json(args: argparse.Namespace, data: dict) -> None:
     """Write ``data`` to ``--json`` when it was given (the path was checked when parsed)."""
     if args.json:
         print(f"wrote {write_json(data, args.json)}")
+
+
+def _loops_line(loops: dict[str, str]) -> str:
+    """Which closed loop ran each controller, in one line."""
+    return (
+        "closed loop: "
+        + ", ".join(f"{k} {v}" for k, v in loops.items())
+        + (" (fast: the C loop with the generated C MPC; python: the reference loop)")
+    )
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -103,7 +113,8 @@ def cmd_push_tolerance(args: argparse.Namespace) -> int:
     for key, mode, timing in CONTROLLERS_WITH_TIMING:
         progress(f"push tolerance, {key.replace('_', ' ')}:")
         run = with_timing(params, mode, timing)
-        tol = push_tolerance(run, direction, args.time, progress=progress)
+        tol = push_tolerance(run, direction, args.time, progress=progress, loop=args.loop)
+        out[f"{key}_loop"] = tol.loop
         out[f"{key}_max_dv_mps"] = tol.max_dv_mps
         out[f"{key}_mass_ratio"] = tol.mass_ratio
         out[f"{key}_fall_reason_above"] = tol.first_fall_reason
@@ -120,6 +131,7 @@ def cmd_push_tolerance(args: argparse.Namespace) -> int:
         + f", adaptive with step timing {out['adaptive_timing_max_dv_mps']:.3f} m/s, ratio "
         + (f"{out['ratio_adaptive_timing']:.2f}" if out["ratio_adaptive_timing"] else "-")
     )
+    print(_loops_line({k: out[f"{k}_loop"] for k, _, _ in CONTROLLERS_WITH_TIMING}))
     _json(args, out)
     return 0
 
@@ -197,11 +209,13 @@ def cmd_viability(args: argparse.Namespace) -> int:
             f"{mode:8s} bound {bound.max_dv_mps:.4f} m/s ({bound.status}, {bound.samples} samples)"
         )
         if not args.no_tolerance:
-            tol = push_tolerance(with_timing(params, mode, "fixed"), direction, t)
+            tol = push_tolerance(with_timing(params, mode, "fixed"), direction, t, loop=args.loop)
+            out[f"{mode}_loop"] = tol.loop
             out[f"{mode}_max_dv_mps"] = tol.max_dv_mps
             out[f"{mode}_percent_of_bound"] = 100 * tol.max_dv_mps / bound.max_dv_mps
             line += (
                 f", tolerance {tol.max_dv_mps:.4f} m/s = {out[f'{mode}_percent_of_bound']:.1f} %"
+                f" ({tol.loop} loop)"
             )
         print(line)
     if params.gait.step_timing == "adaptive":  # the LP over the next touchdown time too
@@ -213,11 +227,13 @@ def cmd_viability(args: argparse.Namespace) -> int:
             f"touchdown {bound.touchdown_s:.2f} s)"
         )
         if not args.no_tolerance:
-            tol = push_tolerance(with_timing(params, "adaptive", "adaptive"), direction, t)
+            timed = with_timing(params, "adaptive", "adaptive")
+            tol = push_tolerance(timed, direction, t, loop=args.loop)
+            out["adaptive_timing_loop"] = tol.loop
             out["adaptive_timing_max_dv_mps"] = tol.max_dv_mps
             out["adaptive_timing_percent_of_bound"] = 100 * tol.max_dv_mps / bound.max_dv_mps
             percent = out["adaptive_timing_percent_of_bound"]
-            line += f", tolerance {tol.max_dv_mps:.4f} m/s = {percent:.1f} %"
+            line += f", tolerance {tol.max_dv_mps:.4f} m/s = {percent:.1f} % ({tol.loop} loop)"
         print(line)
     _json(args, out)
     return 0
@@ -229,7 +245,8 @@ def cmd_map(args: argparse.Namespace) -> int:
     params = _params(args)
     controllers, times, out = args.controllers, args.times, args.out
     result = run_map(params, controllers, args.directions, times, bounds=not args.no_bound,
-                     out=out, workers=args.workers, scheduler=args.scheduler, progress=progress)  # fmt: skip
+                     out=out, workers=args.workers, scheduler=args.scheduler, progress=progress,
+                     loop=args.loop)  # fmt: skip
     print((out / "map.md").read_text())
     for f in result.get("figures", []):
         print(f"wrote {f}")
@@ -244,8 +261,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     params = _params(args)
     controllers, out = args.controllers, args.out
     result = run_sweep(params, args.grid, controllers, args.direction, args.time,
-                       out, args.workers, args.scheduler, progress)  # fmt: skip
+                       out, args.workers, args.scheduler, progress, args.loop)  # fmt: skip
     print(result["table"])
+    loops: dict[str, set] = {}
+    for r in result["rows"]:
+        loops.setdefault(r["kind"], set()).add(str(r.get("loop")))
+    print(_loops_line({k: "/".join(sorted(v)) for k, v in loops.items()}))
     for f in result["files"]:
         print(f"wrote {f}")
     return 0
@@ -284,6 +305,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="walkopt", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
+    def loop_option(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--loop", choices=LOOPS, default="auto",
+                       help="closed loop of the runs: fast (C: the generated C MPC, when the "
+                            "controller and a C compiler allow it; what auto picks) or python "
+                            "(the reference)")  # fmt: skip
+
     def common(p: argparse.ArgumentParser) -> None:
         p.add_argument("--config", help="TOML file of parameters (partial is fine)")
         p.add_argument(
@@ -312,6 +339,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--json", type=output_file(), help="write the result here")
     common(p)
+    loop_option(p)
     p.set_defaults(func=cmd_push_tolerance)
 
     p = sub.add_parser("compare", help="linear (θ planned) vs nonlinear (θ free) on one scenario")
@@ -330,6 +358,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-tolerance", action="store_true", help="only the bounds")
     p.add_argument("--json", type=output_file(), help="write the result here")
     common(p)
+    loop_option(p)
     p.set_defaults(func=cmd_viability)
 
     def parallel(p: argparse.ArgumentParser) -> None:
@@ -364,6 +393,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", type=output_file(), help="write the map here")
     common(p)
     parallel(p)
+    loop_option(p)
     p.set_defaults(func=cmd_map)
 
     p = sub.add_parser("sweep", help="push tolerance over a grid of parameters")
@@ -381,6 +411,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=output_dir, default=Path("out/sweep"))
     common(p)
     parallel(p)
+    loop_option(p)
     p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("studies", help="the push-tolerance studies of docs/reproduction.md")

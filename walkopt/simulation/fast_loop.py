@@ -179,10 +179,13 @@ class FastLoop:
         cfg.push_dv[:] = list(push.dv)
 
     def _call(self, name: str, *args: object) -> None:
+        """Call C entry point ``name``; its status other than 0 is a one-line ConfigError."""
         status = getattr(self.lib, name)(*args)
         if status != 0:
             raise ConfigError(
-                name, status_text(status), "solved (0): the C loop refused its input"
+                f"{name} (C)",
+                f"status {status}, {status_text(status)}",
+                "0: the C loop refused its input (a value out of its range or not finite)",
             )
 
     def simulate(self, push: Push | None = None) -> SimulationResult:
@@ -242,9 +245,7 @@ class FastLoop:
             timing=self.mpc.timing,
         )
 
-    def judge(
-        self, push: Push, unperturbed: SimulationResult, *, reuse: bool = True
-    ) -> FallReport:
+    def judge(self, push: Push, unperturbed: SimulationResult, *, reuse: bool = True) -> FallReport:
         """:func:`~walkopt.simulation.metrics.judge_fall` of the run pushed by ``push`` against
         ``unperturbed``, computed in C and stopped at the first fall event. With ``reuse`` the run
         up to the push sample is computed once per push sample and resumed from a copy.
