@@ -22,3 +22,7 @@ def test_bench_cli(tmp_path):
     assert c["ours_failures"] == 0 and c["ours_max_diff_to_qpoases"] < 1e-8
     assert c["daqp_max_diff_to_qpoases"] < 1e-6 and c["ours_median_us"] > 0 < c["daqp_median_us"]
     assert set(b["peers"]) == {"quadprog (python call)"}
+    loops = b["loops"]["loops"]
+    assert set(loops) == {"python + casadi", "python + c", "fast", "fast, judged"}
+    assert all(r["ticks_per_s"] > 0 for r in loops.values())
+    assert b["loops"]["fast_max_diff_to_python_c"] <= 1e-12

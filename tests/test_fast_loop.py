@@ -5,6 +5,8 @@ map is identical either way; bad input is a C status code and a one-line error."
 import ctypes
 import functools
 import math
+import os
+import subprocess
 from dataclasses import replace
 
 import numpy as np
@@ -14,6 +16,8 @@ from hypothesis import strategies as st
 
 from walkopt.analysis.push_map import run_map
 from walkopt.analysis.push_tolerance import push_tolerance
+from walkopt.codegen.build import build
+from walkopt.codegen.generator import ROOT
 from walkopt.config import Params
 from walkopt.controllers.c import CMPC
 from walkopt.exceptions import ConfigError
@@ -51,9 +55,16 @@ def assert_same_run(python, fast):
     assert python.ticks == fast.ticks
 
 
-@pytest.mark.parametrize("name", list(SCENARIOS))
-def test_scenarios_equal_the_python_loop(name):
-    params = with_c(load_scenario_params(name))
+HEXAGON = (
+    "robot.sole=[[0.11,0.0],[0.06,0.065],[-0.08,0.065],[-0.11,0.0],[-0.08,-0.065],[0.06,-0.065]]"
+)
+
+
+@pytest.mark.parametrize(
+    "name,overrides", [(s, []) for s in SCENARIOS] + [("lateral-push", [HEXAGON])]
+)
+def test_scenarios_equal_the_python_loop(name, overrides):
+    params = with_c(load_scenario_params(name, overrides=overrides))
     push = scenario_push(SCENARIOS[name], params)
     mpc, fast = loops(params)
     python = simulate(params, push, mpc=mpc)
@@ -150,3 +161,46 @@ def test_bad_input_is_a_status_code_and_one_line():
     with pytest.raises(ConfigError, match="push.time"):
         fast.simulate(Push(1e9, np.zeros(2)))
     assert fast.simulate().ticks == fast.ticks  # usable after the refusals
+
+
+def test_c_loop_under_sanitizers_agrees_with_the_wrapper(tmp_path):
+    params = with_c(Params())
+    directory = build(params).parent  # the generated sources beside the cached library
+    exe = tmp_path / "loop_asan"
+    flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O1", "-g",
+             "-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=all"]  # fmt: skip
+    srcs = [ROOT / "harness" / "loop_harness.c"] + [
+        directory / f for f in ("walkopt_loop.c", "walkopt_lmpc.c", "walkopt_qp_data.c", "wqp.c")
+    ]
+    r = subprocess.run(["cc", *flags, f"-I{directory}", "-o", str(exe), *map(str, srcs), "-lm"],
+                       capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:abort_on_error=1",
+               UBSAN_OPTIONS="print_stacktrace=1")  # fmt: skip
+    _, fast = loops(params)
+    unperturbed = fast.simulate()
+    for sample, index, dv in [(19, 10, (0.0, 0.2)), (19, 0, (-0.1, 0.1)), (40, 3, (0.05, -0.02))]:
+        r = subprocess.run([str(exe), str(sample), str(index), *map(str, dv)], capture_output=True,
+                           text=True, timeout=300, env=env)  # fmt: skip
+        assert r.returncode == 0, r.stdout + r.stderr[-2000:]
+        assert "runtime error" not in r.stderr and "AddressSanitizer" not in r.stderr
+        run_line, event_line = r.stdout.split("\n")[:2]
+        push = Push(sample * 0.1 + index * 0.005, np.array(dv))
+        result = fast.simulate(push)
+        failure = round(result.failure[0] / 0.1) if result.failure else -1
+        diverged = round(result.diverged / 0.1) if result.diverged else -1
+        assert run_line.split() == ["ticks", str(result.ticks), "fine", str(len(result.fine_times)),
+                                    "landed", str(len(result.footsteps)), "failure", str(failure),
+                                    "diverged", str(diverged)]  # fmt: skip
+        words = event_line.split()
+        assert words[0] == "event" and words[2] == "time"
+        # The harness judges without the return check; the wrapper's judgement without it:
+        fast._cfg.return_tolerance = 1e300
+        try:
+            fall = fast.judge(push, unperturbed)
+        finally:
+            fast._cfg.return_tolerance = params.simulation.return_tolerance
+        events = {0: None, 1: "com_diverged", 2: "cop_outside_sole", 4: "solver_failure"}
+        assert events[int(words[1])] == fall.reason
+        if fall.fell:
+            assert abs(float(words[3]) - fall.time_s) < 1e-6

@@ -59,6 +59,9 @@ def _json(args: argparse.Namespace, data: dict) -> None:
         print(f"wrote {write_json(data, args.json)}")
 
 
+BENCH_SECTIONS = ("qp", "nonlinear", "c", "loops", "map")
+
+
 def _loops_line(loops: dict[str, str]) -> str:
     """Which closed loop ran each controller, in one line."""
     return (
@@ -152,27 +155,48 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from walkopt.analysis.bench.c_mpc import c_table, plot_horizons, run_c_bench
+    from walkopt.analysis.bench.closed_loop import (
+        loop_table,
+        map_bench_table,
+        run_loop_bench,
+        run_map_bench,
+    )
     from walkopt.analysis.bench.nonlinear import nonlinear_table, run_nonlinear_bench
     from walkopt.analysis.bench.peers import run_python_peers
     from walkopt.analysis.bench.qp_backends import bench_table, run_bench
     from walkopt.analysis.bench.recording import record_ticks
 
-    progress("timing every QP backend on the closed-loop QPs of the three scenarios:")
-    recording = record_ticks(_params(args))  # the QP sequence every peer and backend shares
-    result = run_bench(_params(args), args.repeats, progress, recording)
-    print(bench_table(result))
-    progress("nonlinear MPC, closed loop on the turning scenarios:")
-    result["nonlinear"] = run_nonlinear_bench(progress)
-    print(nonlinear_table(result["nonlinear"]))
-    horizons = tuple(args.horizons)
-    progress("generated C MPC against DAQP's C API (interleaved rounds, one core), quadprog:")
-    result["peers"] = run_python_peers(recording)
-    result["c"] = run_c_bench(_params(args), horizons, args.c_repeats, args.cflags, args.rounds,
-                              args.core, baselines=args.c_baseline, progress=progress,
-                              recording=recording)  # fmt: skip
-    print(c_table(result["c"], result["peers"]))
-    if args.plot:
-        print(f"wrote {plot_horizons(result['c'], args.plot)}")
+    sections, result = set(args.sections), {}
+    if sections & {"qp", "c"}:
+        progress("timing every QP backend on the closed-loop QPs of the three scenarios:")
+        recording = record_ticks(_params(args))  # the QP sequence every peer and backend shares
+    if "qp" in sections:
+        result = run_bench(_params(args), args.repeats, progress, recording)
+        print(bench_table(result))
+    if "nonlinear" in sections:
+        progress("nonlinear MPC, closed loop on the turning scenarios:")
+        result["nonlinear"] = run_nonlinear_bench(progress)
+        print(nonlinear_table(result["nonlinear"]))
+    if "c" in sections:
+        horizons = tuple(args.horizons)
+        progress("generated C MPC against DAQP's C API (interleaved rounds, one core), quadprog:")
+        result["peers"] = run_python_peers(recording)
+        result["c"] = run_c_bench(_params(args), horizons, args.c_repeats, args.cflags,
+                                  args.rounds, args.core, baselines=args.c_baseline,
+                                  progress=progress, recording=recording)  # fmt: skip
+        print(c_table(result["c"], result["peers"]))
+        if args.plot:
+            print(f"wrote {plot_horizons(result['c'], args.plot)}")
+    if "loops" in sections:
+        progress(f"closed-loop ticks per second on core {args.core}, the paper's scenarios:")
+        result["loops"] = run_loop_bench(_params(args), args.repeats, args.core, progress=progress)
+        print(loop_table(result["loops"]))
+    if "map" in sections:
+        progress(f"walkopt map, default grid, {','.join(args.map_controllers)} and their bounds, "
+                 f"{args.map_workers} workers:")  # fmt: skip
+        result["map"] = run_map_bench(_params(args), args.map_controllers, args.map_workers,
+                                      progress=progress, loop=args.map_loop)  # fmt: skip
+        print(map_bench_table(result["map"]))
     _json(args, result)
     return 0
 
@@ -458,6 +482,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--plot", type=output_file(".png"), default=None, help="PNG of the C time against N"
     )
+    p.add_argument(
+        "--sections",
+        type=name_list(BENCH_SECTIONS),
+        default=["qp", "nonlinear", "c", "loops"],
+        help=f"what to time, of {','.join(BENCH_SECTIONS)} (map: the default map grid, minutes)",
+    )
+    p.add_argument("--map-workers", type=int_in(1, 1024), default=2)
+    p.add_argument(
+        "--map-controllers",
+        type=name_list(CONTROLLERS),
+        default=["fixed", "adaptive", "relaxed"],
+        help=",".join(CONTROLLERS),
+    )
+    p.add_argument("--map-loop", choices=LOOPS, default="auto", help="the map's closed loop")
     p.add_argument("--json", type=output_file(), help="write the result here")
     common(p)
     p.set_defaults(func=cmd_bench)

@@ -137,6 +137,7 @@ class FastLoop:
             setattr(rec, name, a.ctypes.data_as(ip if a.dtype == np.intc else dp))
         self._rec = rec
         self.model = LIPM(params.robot.com_height, params.robot.gravity)
+        self.judged_ticks = 0  # MPC ticks the last judge() solved (from the copy, with reuse)
 
     def _structs(self, nf: int, V: int) -> None:
         """The ctypes mirrors of walkopt_loop.h's structs (the state's leading fields only)."""
@@ -271,8 +272,10 @@ class FastLoop:
             ctypes.memmove(st, self._snapshot[1], len(st))
         else:
             self._call("walkopt_loop_start", ref, st, None)
+        first = self._State.from_buffer(st).sample
         self._call("walkopt_loop_run", ref, st, self.ticks, None)
         s = self._State.from_buffer(st)
+        self.judged_ticks = s.sample - first + (s.failure_sample >= 0)
         if s.event == 0:
             return FallReport(False, None, None, "walked to the end")
         reason, t, value = EVENTS[s.event], s.event_time, s.event_value
