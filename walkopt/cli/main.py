@@ -156,8 +156,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from walkopt.analysis.bench.c_mpc import c_table, plot_horizons, run_c_bench
     from walkopt.analysis.bench.closed_loop import (
+        bisection_table,
         loop_table,
         map_bench_table,
+        run_bisection_bench,
         run_loop_bench,
         run_map_bench,
     )
@@ -191,6 +193,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
         progress(f"closed-loop ticks per second on core {args.core}, the paper's scenarios:")
         result["loops"] = run_loop_bench(_params(args), args.repeats, args.core, progress=progress)
         print(loop_table(result["loops"]))
+        progress("bisections of the adaptive scheme over the map's grid, runs made three ways:")
+        result["bisections"] = run_bisection_bench(_params(args), core=args.core, progress=progress)
+        print(bisection_table(result["bisections"]))
     if "map" in sections:
         progress(f"walkopt map, default grid, {','.join(args.map_controllers)} and their bounds, "
                  f"{args.map_workers} workers:")  # fmt: skip

@@ -27,12 +27,15 @@ from dataclasses import replace
 
 import numpy as np
 
-from walkopt.analysis.push_map import run_map
+from walkopt.analysis.push_map import cycle_push_times, run_map
+from walkopt.analysis.push_tolerance import DV_MAX, TOL
 from walkopt.config import Params
 from walkopt.controllers import CMPC, WalkingMPC
 from walkopt.exceptions import ConfigError
 from walkopt.simulation.closed_loop import SimulationResult, simulate
 from walkopt.simulation.fast_loop import FastLoop, fast_loop_unsupported
+from walkopt.simulation.metrics import judge_fall, sole_distances
+from walkopt.simulation.push import Push
 from walkopt.simulation.scenarios import PAPER_SCENARIOS, get_scenario, scenario_push
 
 LOOP_NAMES = ("python + casadi", "python + c", "fast", "fast, judged")
@@ -124,6 +127,72 @@ def run_loop_bench(
         "fast_max_diff_to_python_c": diff_c,
         "fast_max_diff_to_python_casadi": diff_casadi,
     }
+
+
+BISECTIONS = ("fast, judged, from the copy before the push", "fast, judged, from the start",
+              "fast, recorded, judge_fall in Python")  # fmt: skip
+
+
+def run_bisection_bench(
+    params: Params | None = None,
+    directions: int = 16,
+    core: int | None = 1,
+    progress: Callable[[str], None] = print,
+) -> dict:
+    """The push tolerances of the adaptive scheme over a map grid (``directions`` × the push times
+    of :func:`~walkopt.analysis.push_map.cycle_push_times`) by the same bisection, its runs made
+    three ways (:data:`BISECTIONS`): seconds per bisection and per run of each, and whether the
+    three agree on every tolerance."""
+    params = params or Params()
+    p_c = replace(params, solver=replace(params.solver, backend="c"))
+    fast = FastLoop(p_c)
+    unperturbed = fast.simulate()
+
+    def fell(push: Push, how: str) -> bool:
+        if how == BISECTIONS[0]:
+            return fast.judge(push, unperturbed).fell
+        if how == BISECTIONS[1]:
+            return fast.judge(push, unperturbed, reuse=False).fell
+        result = fast.simulate(push)
+        return judge_fall(result, unperturbed, sole_distances(result)).fell
+
+    points = [(360.0 * i / directions, t) for t in cycle_push_times(params)
+              for i in range(directions)]  # fmt: skip
+    out, values = {}, {}
+    with pinned(core):
+        for how in BISECTIONS:
+            start, runs, found = time.perf_counter(), 0, []
+            for direction, t in points:
+                lo, hi = 0.0, DV_MAX
+                runs += 1
+                if fell(Push.from_direction(t, direction, hi), how):
+                    while hi - lo > TOL:
+                        mid = (lo + hi) / 2
+                        runs += 1
+                        if fell(Push.from_direction(t, direction, mid), how):
+                            hi = mid
+                        else:
+                            lo = mid
+                else:
+                    lo = hi
+                found.append(lo)
+            seconds = time.perf_counter() - start
+            values[how] = found
+            out[how] = {"seconds": seconds, "runs": runs, "ms_per_bisection": 1e3 * seconds / len(points),
+                        "ms_per_run": 1e3 * seconds / runs}  # fmt: skip
+            progress(f"  {how}: {1e3 * seconds / len(points):.2f} ms per bisection")
+    same = all(values[h] == values[BISECTIONS[0]] for h in BISECTIONS)
+    return {"points": len(points), "bisections": out, "identical_tolerances": same}
+
+
+def bisection_table(result: dict) -> str:
+    """Markdown: seconds per bisection and per run of each way of making the runs."""
+    lines = [f"{result['points']} bisections (adaptive, the map's grid), identical tolerances: "
+             f"{result['identical_tolerances']}", "",
+             "| runs made by | ms per bisection | ms per run |", "|---|---|---|"]  # fmt: skip
+    for how, r in result["bisections"].items():
+        lines.append(f"| {how} | {r['ms_per_bisection']:.2f} | {r['ms_per_run']:.3f} |")
+    return "\n".join(lines) + "\n"
 
 
 def loop_table(result: dict) -> str:
