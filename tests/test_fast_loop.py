@@ -71,11 +71,10 @@ def test_scenarios_equal_the_python_loop(name, overrides):
     result = fast.simulate(push)
     assert_same_run(python, result)
     assert not python.diverged and python.ticks == mpc.timing.end_sample  # the whole walk
-    if push is not None:
-        unperturbed = simulate(params, mpc=mpc)
-        expected = judge_fall(python, unperturbed, sole_distances(python))
-        assert fast.judge(push, unperturbed) == expected
-        assert fast.judge(push, unperturbed, reuse=False) == expected
+    unperturbed = simulate(params, mpc=mpc) if push is not None else None
+    expected = judge_fall(python, unperturbed, sole_distances(python))
+    assert fast.judge(push, unperturbed) == expected
+    assert fast.judge(push, unperturbed, reuse=False) == expected
 
 
 @settings(max_examples=30, deadline=None)

@@ -86,6 +86,8 @@ class FastLoop:
             raise ConfigError("loop", "fast", f"parameters the C loop supports, not {reason}")
         self.params = params
         self.mpc = mpc or CMPC(params)
+        if not isinstance(self.mpc, CMPC) or self.mpc.params != params:
+            raise ConfigError("mpc", type(self.mpc).__name__, "a CMPC of the same parameters")
         self.lib = self.mpc.lib
         timing = self.mpc.timing
         self.T, self.ticks, nf = timing.T, timing.end_sample, timing.n_footsteps
@@ -246,10 +248,13 @@ class FastLoop:
             timing=self.mpc.timing,
         )
 
-    def judge(self, push: Push, unperturbed: SimulationResult, *, reuse: bool = True) -> FallReport:
+    def judge(
+        self, push: Push | None, unperturbed: SimulationResult | None, *, reuse: bool = True
+    ) -> FallReport:
         """:func:`~walkopt.simulation.metrics.judge_fall` of the run pushed by ``push`` against
-        ``unperturbed``, computed in C and stopped at the first fall event. With ``reuse`` the run
-        up to the push sample is computed once per push sample and resumed from a copy.
+        ``unperturbed`` (None, or no push: no return check), computed in C and stopped at the first
+        fall event. With ``reuse`` the run up to the push sample is computed once per push sample
+        and resumed from a copy.
 
         Raises:
             ConfigError: ``push`` is not a :class:`Push` or its time is outside the walk.
@@ -258,13 +263,15 @@ class FastLoop:
         self._set_push(push)
         cfg = self._cfg
         cfg.judge = 1
-        t_check = push.time + p.simulation.return_after_steps * self.mpc.timing.n_cycle * T
-        k = min(int(round(t_check / T)), len(unperturbed.states) - 1)
-        cfg.check_sample = k
-        cfg.check_com[:] = list(unperturbed.states[k][0])
+        cfg.check_sample = -1
+        if push is not None and unperturbed is not None:
+            t_check = push.time + p.simulation.return_after_steps * self.mpc.timing.n_cycle * T
+            k = min(int(round(t_check / T)), len(unperturbed.states) - 1)
+            cfg.check_sample = k
+            cfg.check_com[:] = list(unperturbed.states[k][0])
         st, ref = self._state, ctypes.byref(cfg)
         kp = cfg.push_sample
-        if reuse:
+        if reuse and kp >= 0:
             if self._snapshot is None or self._snapshot[0] != kp:
                 self._call("walkopt_loop_start", ref, st, None)
                 self._call("walkopt_loop_run", ref, st, kp, None)
