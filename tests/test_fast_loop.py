@@ -87,7 +87,16 @@ def test_scenarios_equal_the_python_loop(name, overrides):
 @example(time=19 / 110, direction=270.0, dv=0.25)  # at sample 19, before its decision
 @example(time=0.5, direction=180.0, dv=0.0)  # a push of zero
 def test_drawn_pushes_equal_the_python_loop(time, direction, dv):
-    params = with_c(Params())
+    check_drawn_push(with_c(Params()), time, direction, dv)
+
+
+@settings(max_examples=10, deadline=None)
+@given(time=st.floats(0.0, 1.0), direction=st.floats(0.0, 360.0), dv=st.floats(0.0, 0.5))
+def test_drawn_pushes_on_the_arc_equal_the_python_loop(time, direction, dv):
+    check_drawn_push(with_c(load_scenario_params("turn")), time, direction, dv)  # rotated soles
+
+
+def check_drawn_push(params, time, direction, dv):
     first, last = push_window(params)
     push = Push.from_direction(first + time * (last - first), direction, dv)
     mpc, fast = loops(params)

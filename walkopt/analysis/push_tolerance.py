@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import functools
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -105,7 +106,16 @@ def push_tolerance(
         raise ConfigError("dv_max", dv_max, "a finite number > 0 [m/s]")
     if not isinstance(tol, (int, float)) or not 0 < tol < math.inf:
         raise ConfigError("tol", tol, "a finite number > 0 [m/s]")
-    mpc, unperturbed = fast_controller(params) if which == "fast" else controller(params)
+    if which == "fast":
+        try:
+            mpc, unperturbed = fast_controller(params)
+        except ConfigError as e:  # the C does not build here: the reference loop, said so
+            if loop == "fast":
+                raise
+            warnings.warn(f"fast loop unavailable, Python loop used: {e}", stacklevel=2)
+            which = "python"
+    if which == "python":
+        mpc, unperturbed = controller(params)
     lo, hi, runs, reason = 0.0, dv_max, 0, None
     total = 1 + max(0, math.ceil(math.log2(dv_max / tol)))
     label = f"{params.footsteps.mode} {direction_deg:g} deg"
