@@ -212,3 +212,23 @@ def test_c_loop_under_sanitizers_agrees_with_the_wrapper(tmp_path):
         assert events[int(words[1])] == fall.reason
         if fall.fell:
             assert abs(float(words[3]) - fall.time_s) < 1e-6
+
+
+def test_cpp_compiler_accepts_the_loop_header(tmp_path):
+    directory = build(with_c(Params())).parent
+    src = tmp_path / "use.cpp"
+    src.write_text(
+        '#include "walkopt_loop.h"\n'
+        "int main() { static walkopt_loop_state st;\n"
+        "  return walkopt_loop_start(0, &st, 0) == WALKOPT_BAD_INPUT ? 0 : 1; }\n"
+    )
+    objs = []
+    for name in ("walkopt_loop.c", "walkopt_lmpc.c", "walkopt_qp_data.c", "wqp.c"):
+        o = tmp_path / f"{name}.o"
+        subprocess.run(["cc", "-std=c99", "-O1", "-c", str(directory / name), "-o", str(o),
+                        f"-I{directory}"], check=True)  # fmt: skip
+        objs.append(str(o))
+    r = subprocess.run(["c++", "-Wall", "-Werror", f"-I{directory}", str(src), *objs, "-o",
+                        str(tmp_path / "use"), "-lm"], capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert subprocess.run([str(tmp_path / "use")]).returncode == 0
