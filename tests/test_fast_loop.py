@@ -165,7 +165,8 @@ def test_bad_input_is_a_status_code_and_one_line():
     finally:
         fast._cfg.n_sub = fast.n_sub
     message = str(err.value)
-    assert "\n" not in message and "status 3, bad input" in message
+    assert "\n" not in message and "walkopt_loop_simulate (C)" in message
+    assert "status 3, bad input" in message
     with pytest.raises(ConfigError, match="push.time"):
         fast.simulate(Push(1e9, np.zeros(2)))
     assert fast.simulate().ticks == fast.ticks  # usable after the refusals

@@ -354,3 +354,9 @@ int walkopt_loop_run(const walkopt_loop_config *cfg, walkopt_loop_state *st, int
     if (st->sample >= WALKOPT_TICKS) st->finished = 1;
     return WALKOPT_OK;
 }
+
+int walkopt_loop_simulate(const walkopt_loop_config *cfg, walkopt_loop_state *st,
+                          walkopt_loop_record *rec) {
+    const int status = walkopt_loop_start(cfg, st, rec);
+    return status != WALKOPT_OK ? status : walkopt_loop_run(cfg, st, WALKOPT_TICKS, rec);
+}

@@ -13,8 +13,9 @@
  * soon as no later tick could give an earlier one.
  *
  *   walkopt_loop_state st;                 // caller-owned; no heap, no global state
+ *   status = walkopt_loop_simulate(&cfg, &st, &rec);             // a whole run, or in steps:
  *   status = walkopt_loop_start(&cfg, &st, &rec);
- *   status = walkopt_loop_run(&cfg, &st, WALKOPT_TICKS, &rec);   // or stop earlier, copy st, ...
+ *   status = walkopt_loop_run(&cfg, &st, until, &rec);           // stop at until, copy st, ...
  *
  * The state holds no pointers: a copy (struct assignment, memcpy) resumes independently of the
  * original, e.g. every push size of a bisection from the run stopped just before the push.
@@ -99,6 +100,10 @@ int walkopt_loop_start(const walkopt_loop_config *cfg, walkopt_loop_state *st,
  * not over. WALKOPT_OK, or WALKOPT_BAD_INPUT (bad arguments, or st not started: nothing run). */
 int walkopt_loop_run(const walkopt_loop_config *cfg, walkopt_loop_state *st, int until,
                      walkopt_loop_record *rec);
+
+/* A whole run in one call: walkopt_loop_start, then walkopt_loop_run to the end of the walk. */
+int walkopt_loop_simulate(const walkopt_loop_config *cfg, walkopt_loop_state *st,
+                          walkopt_loop_record *rec);
 
 /* sizeof(walkopt_loop_state), for callers that allocate it themselves (e.g. Python). */
 unsigned long walkopt_loop_state_size(void);

@@ -202,8 +202,7 @@ class FastLoop:
         self._cfg.judge = 0
         self._cfg.check_sample = -1
         cfg, rec, st = ctypes.byref(self._cfg), ctypes.byref(self._rec), self._state
-        self._call("walkopt_loop_start", cfg, st, rec)
-        self._call("walkopt_loop_run", cfg, st, self.ticks, rec)
+        self._call("walkopt_loop_simulate", cfg, st, rec)
         return self._result(push)
 
     def _result(self, push: Push | None) -> SimulationResult:
