@@ -120,6 +120,21 @@ def test_c_closed_loop_with_equality_and_inequality_user_rows():
     assert np.abs(a.footsteps - b.footsteps).max() < 1e-8
 
 
+@pytest.mark.parametrize("scenario", ["lateral-push", "turn-push"])
+def test_c_tick_parameters_are_the_python_ones(scenario):
+    """One source: on every tick of a closed loop (pushed, rotated soles, both double supports)
+    the C's parameter vector equals the Python schedule's, entry for entry."""
+    p = load_scenario_params(scenario)
+    r = simulate(p, scenario_push(get_scenario(scenario), p))
+    mpc = CMPC(p)
+    for k in range(r.ticks):
+        c = mpc.timing.known(k)
+        feet = FeetState(r.footsteps[: c + 1], r.theta[: c + 1], r.fine_swing[k * 20])
+        state = CoMState(r.states[k][:, 0], r.states[k][:, 1])
+        python = mpc.formulation.pack(mpc.schedule.parameters(k, state, feet))
+        np.testing.assert_array_equal(mpc.parameter_vector(k, state, feet), python)
+
+
 @functools.cache
 def _cmpc():
     return CMPC(Params())

@@ -3,7 +3,10 @@
  * walkopt_lmpc_step (QP data assembly + solve) in a C loop, the workspace carried from tick to
  * tick as in a real control loop (so the warm start is the real one), a fresh workspace at each
  * sample 0. Every tick is timed over REPEATS replays of the whole sequence; the minimum per tick
- * is kept. Prints median, p99 and max per tick [ns], and the solutions for checking.
+ * is kept. Prints median, p99 and max per tick [ns], and the solutions for checking. With a
+ * generated directory that has walkopt_lmpc_parameters, the assembly alone (parameters + QP data,
+ * the first part of walkopt_lmpc_step) is timed too, per tick in the same replays, and "solve"
+ * is, per tick, the step's minimum less the assembly's.
  *
  * usage: bench_lmpc TICKS_FILE REPEATS OUT_FILE
  * TICKS_FILE: int32 n_reference, count; float64 reference (n_reference x 3); then per tick:
@@ -22,12 +25,29 @@ typedef struct {
     double landed[WALKOPT_N_FOOTSTEPS * 3];
 } tick;
 
+#ifdef WALKOPT_N_LAYOUTS
+/* The assembly of a tick, as walkopt_lmpc_step does it before solving. */
+static double assembly_time(walkopt_lmpc_workspace *scratch, const walkopt_lmpc_input *in) {
+    const double *arg[WALKOPT_CASADI_ARG + 1];
+    double *res[WALKOPT_CASADI_RES + 1];
+    double t0 = now();
+    int i;
+    walkopt_lmpc_parameters(in, scratch->param);
+    for (i = 0; i < WALKOPT_CASADI_ARG; ++i) arg[i] = scratch->param + walkopt_param_start[i];
+    res[0] = scratch->g;
+    res[1] = scratch->lba;
+    res[2] = scratch->uba;
+    walkopt_qp_data(arg, res, scratch->casadi_iw, scratch->casadi_w, 0);
+    return now() - t0;
+}
+#endif
+
 int main(int argc, char **argv) {
-    static walkopt_lmpc_workspace ws;
+    static walkopt_lmpc_workspace ws, scratch;
     walkopt_lmpc_output out;
     FILE *f, *o;
     int header[2], n_ref, count, repeats, i, rep, *status;
-    double *reference, *best;
+    double *reference, *best, *assembly;
     tick *ticks;
     if (argc != 4) return 2;
     repeats = atoi(argv[2]);
@@ -38,8 +58,9 @@ int main(int argc, char **argv) {
     reference = malloc((size_t)n_ref * 3 * sizeof(double));
     ticks = malloc((size_t)count * sizeof(tick));
     best = malloc((size_t)count * sizeof(double));
+    assembly = malloc((size_t)count * sizeof(double));
     status = malloc((size_t)count * sizeof(int));
-    if (!reference || !ticks || !best || !status) return 2;
+    if (!reference || !ticks || !best || !assembly || !status) return 2;
     if (fread(reference, sizeof(double), (size_t)n_ref * 3, f) != (size_t)n_ref * 3) return 2;
     for (i = 0; i < count; ++i) {
         int ints[2];
@@ -55,7 +76,7 @@ int main(int argc, char **argv) {
         t->in.footsteps = t->landed;
         t->in.reference = reference;
         t->in.n_reference = n_ref;
-        best[i] = 1e30;
+        best[i] = assembly[i] = 1e30;
     }
     fclose(f);
     o = fopen(argv[3], "wb");
@@ -68,6 +89,10 @@ int main(int argc, char **argv) {
             status[i] = walkopt_lmpc_step(&ws, &ticks[i].in, &out);
             dt = now() - t0;
             if (dt < best[i]) best[i] = dt;
+#ifdef WALKOPT_N_LAYOUTS
+            dt = assembly_time(&scratch, &ticks[i].in);
+            if (dt < assembly[i]) assembly[i] = dt;
+#endif
             if (rep == repeats - 1) {
                 fwrite(&status[i], sizeof(int), 1, o);
                 fwrite(out.u, sizeof(double), WALKOPT_NV, o);
@@ -75,12 +100,19 @@ int main(int argc, char **argv) {
         }
     }
     fclose(o);
+#ifdef WALKOPT_N_LAYOUTS
+    for (i = 0; i < count; ++i) assembly[i] = best[i] - assembly[i]; /* the solve's share */
+    qsort(assembly, (size_t)count, sizeof(double), cmp);
+    printf("solve_median_ns %.0f solve_p99_ns %.0f ", 1e9 * assembly[count / 2],
+           1e9 * assembly[(int)(0.99 * (count - 1))]);
+#endif
     qsort(best, (size_t)count, sizeof(double), cmp);
     printf("median_ns %.0f p99_ns %.0f max_ns %.0f\n", 1e9 * best[count / 2],
            1e9 * best[(int)(0.99 * (count - 1))], 1e9 * best[count - 1]);
     free(reference);
     free(ticks);
     free(best);
+    free(assembly);
     free(status);
     return 0;
 }

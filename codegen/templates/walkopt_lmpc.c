@@ -18,47 +18,6 @@ int walkopt_lmpc_init(walkopt_lmpc_workspace *ws) {
     return WALKOPT_OK;
 }
 
-/* Reference footstep j (x, y, yaw): past the end, the last two repeat (steps in place). */
-static const double *reference_step(const walkopt_lmpc_input *in, int j) {
-    if (j >= in->n_reference) j = in->n_reference - 2 + (j - in->n_reference) % 2;
-    return in->reference + 3 * (size_t)j;
-}
-
-/* Side (+1 left, -1 right) of footstep j, as the reference stores it (its copy past the end). */
-static double side_of(const walkopt_lmpc_input *in, int j) {
-    if (j >= in->n_reference) j = in->n_reference - 2 + (j - in->n_reference) % 2;
-    return (j % 2) ? 1.0 : -1.0;
-}
-
-/* Position and yaw of footstep j: landed (j <= c) or planned. */
-static const double *footstep(const walkopt_lmpc_input *in, int j) {
-    return j < in->n_landed ? in->footsteps + 3 * (size_t)j : reference_step(in, j);
-}
-
-/* Offsets to add to the sole's edges so that the polygon around the midpoint holds two parallel
- * feet v apart (foot frame): |n_e . v| / 2 when the sole has edges parallel to v on both sides,
- * else 0 (the sole around the midpoint is inside the hull). Same rule as geometry/sole.py. */
-static void double_support_extension(const double v[2], double ext[WALKOPT_V]) {
-    const double norm = sqrt(v[0] * v[0] + v[1] * v[1]);
-    int e, pos = 0, neg = 0;
-    for (e = 0; e < WALKOPT_V; ++e) ext[e] = 0.0;
-    if (norm < 1e-12) return;
-    for (e = 0; e < WALKOPT_V; ++e) {
-        const double *n = walkopt_sole_normals + 2 * e;
-        double along = (n[0] * v[0] + n[1] * v[1]) / norm;
-        double side = (-n[0] * v[1] + n[1] * v[0]) / norm;
-        if (fabs(along) < 1e-9) {
-            if (side > 0) pos = 1;
-            if (side < 0) neg = 1;
-        }
-    }
-    if (!(pos && neg)) return;
-    for (e = 0; e < WALKOPT_V; ++e) {
-        const double *n = walkopt_sole_normals + 2 * e;
-        ext[e] = fabs(n[0] * v[0] + n[1] * v[1]) / 2.0;
-    }
-}
-
 static int finite_all(const double *x, size_t n) {
     size_t i;
     for (i = 0; i < n; ++i)
@@ -94,76 +53,40 @@ static int compress(walkopt_lmpc_workspace *ws) {
     return 1;
 }
 
+/* The tick's parameters: the sample's layout (which slots support each horizon sample, the
+ * reference rows and swing times of the future footsteps: tables written by the generator from
+ * the Python schedule) and the inputs, through walkopt_tick_parameters, the CasADi Function the
+ * Python MPC evaluates. Nothing positional is computed here. */
 void walkopt_lmpc_parameters(const walkopt_lmpc_input *in, double *p) {
-    const int k = in->sample, c = in->n_landed - 1;
-    double *x_hat = p + WALKOPT_P_X_HAT, *y_hat = p + WALKOPT_P_Y_HAT;
-    double *offset = p + WALKOPT_P_SUPPORT_OFFSET, *weights = p + WALKOPT_P_SUPPORT_WEIGHTS;
-    double *theta = p + WALKOPT_P_SUPPORT_THETA, *theta_w = p + WALKOPT_P_SUPPORT_THETA_WEIGHTS;
-    double *bounds = p + WALKOPT_P_SUPPORT_OFFSETS, *ref = p + WALKOPT_P_FOOTSTEP_REF;
-    double *ref_theta = p + WALKOPT_P_FOOTSTEP_THETA, *side = p + WALKOPT_P_STEP_SIDE;
-    double *prev = p + WALKOPT_P_PREVIOUS_FOOT, *prev_theta = p + WALKOPT_P_PREVIOUS_THETA;
-    double *origin = p + WALKOPT_P_SWING_ORIGIN, *swing_time = p + WALKOPT_P_SWING_TIME;
-    int i, l, e, s;
-    for (i = 0; i < WALKOPT_NP; ++i) p[i] = 0.0;
-    for (i = 0; i < 3; ++i) {
-        x_hat[i] = in->com_x[i];
-        y_hat[i] = in->com_y[i];
+    const int layout = walkopt_layout_of[in->sample], c = in->n_landed - 1;
+    const double *arg[WALKOPT_CASADI_ARG + 1];
+    double *res[WALKOPT_CASADI_RES + 1];
+    double slots[WALKOPT_SLOTS * 3], w[WALKOPT_TICK_W + 1];
+    long long iw[WALKOPT_TICK_IW + 1];
+    int s, d;
+    for (s = 0; s < WALKOPT_SLOTS; ++s) {
+        const int row = s < WALKOPT_LANDED_SLOTS ? 0 : walkopt_layout_reference_rows[layout][s - WALKOPT_LANDED_SLOTS];
+        const double *x = s < WALKOPT_LANDED_SLOTS ? in->footsteps + 3 * (size_t)(c - WALKOPT_LANDED_SLOTS + 1 + s)
+                                                   : in->reference + 3 * (size_t)row;
+        for (d = 0; d < 3; ++d) slots[s + WALKOPT_SLOTS * d] = x[d];
     }
-    for (i = 0; i < WALKOPT_N; ++i) {
-        const int sample = k + 1 + i;
-        const int a = walkopt_support[sample][0], b = walkopt_support[sample][1];
-        const int count = b < 0 ? 1 : 2;
-        const double share = 1.0 / count;
-        const int feet[2] = {a, b};
-        double yaw;
-        for (s = 0; s < count; ++s) {
-            const int j = feet[s];
-            if (j <= c) {
-                offset[i] += share * in->footsteps[3 * j];
-                offset[WALKOPT_N + i] += share * in->footsteps[3 * j + 1];
-            } else {
-                weights[(j - c - 1) * WALKOPT_N + i] += share;
-            }
-        }
-        yaw = footstep(in, a)[2];
-        theta[i] = yaw;
-        if (a > c) theta_w[(a - c - 1) * WALKOPT_N + i] = 1.0;
-        for (e = 0; e < WALKOPT_V; ++e)
-            bounds[e * WALKOPT_N + i] = walkopt_sole_offsets[e] - WALKOPT_MARGIN;
-        if (count == 2) {
-            const double *pa = footstep(in, a), *pb = footstep(in, b);
-            const double dx = pb[0] - pa[0], dy = pb[1] - pa[1];
-            double v[2], ext[WALKOPT_V];
-            v[0] = cos(yaw) * dx + sin(yaw) * dy;
-            v[1] = -sin(yaw) * dx + cos(yaw) * dy;
-            double_support_extension(v, ext);
-            for (e = 0; e < WALKOPT_V; ++e) bounds[e * WALKOPT_N + i] += ext[e];
-        }
-    }
-    for (l = 0; l < WALKOPT_M; ++l) {
-        const int j = c + 1 + l;
-        const double *r = reference_step(in, j);
-        ref[l] = r[0];
-        ref[WALKOPT_M + l] = r[1];
-        ref_theta[l] = r[2];
-        side[l] = side_of(in, j);
-        if (j >= WALKOPT_N_FOOTSTEPS) {
-            swing_time[l] = WALKOPT_N_SINGLE * WALKOPT_T;
-        } else {
-            const int start = k > walkopt_liftoff[j] ? k : walkopt_liftoff[j];
-            swing_time[l] = (walkopt_touchdown[j] - start) * WALKOPT_T;
-        }
-    }
-    prev[0] = in->footsteps[3 * c];
-    prev[1] = in->footsteps[3 * c + 1];
-    prev_theta[0] = in->footsteps[3 * c + 2];
-    origin[0] = in->swing[0];
-    origin[1] = in->swing[1];
+    arg[0] = in->com_x;
+    arg[1] = in->com_y;
+    arg[2] = slots;
+    arg[3] = in->swing;
+    arg[4] = walkopt_layout_share[layout];
+    arg[5] = walkopt_layout_yaw_of[layout];
+    arg[6] = walkopt_layout_pair[layout];
+    arg[7] = walkopt_layout_step_side[layout];
+    arg[8] = walkopt_layout_swing_time[layout];
+    for (s = 0; s < WALKOPT_TICK_RES; ++s) res[s] = NULL;
+    res[WALKOPT_TICK_RES - 1] = p; /* "p": every parameter, stacked */
+    walkopt_tick_parameters(arg, res, iw, w, 0);
 }
 
 /* The defined command when the QP fails: the last solution shifted to this tick (jerks by the
- * samples elapsed, footsteps by the steps landed), or zero jerk and the reference footsteps. */
-/* The defined command of a failed solve; returns its kind (WALKOPT_FALLBACK_*). */
+ * samples elapsed, footsteps by the steps landed), or zero jerk and the reference footsteps;
+ * returns its kind (WALKOPT_FALLBACK_*). */
 static int fallback(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in, double *u) {
     const int dk = in->sample - ws->last_sample, dc = in->n_landed - ws->last_landed;
     int i, block, start = 0;
@@ -171,7 +94,7 @@ static int fallback(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in, do
     if (ws->last_sample < 0 || dk <= 0 || dk >= WALKOPT_N) {
         for (i = 0; i < WALKOPT_NV; ++i) u[i] = 0.0;
         for (i = 0; i < WALKOPT_M; ++i) {
-            const double *r = reference_step(in, in->n_landed + i);
+            const double *r = in->reference + 3 * (size_t)walkopt_layout_reference_rows[walkopt_layout_of[in->sample]][i];
             u[WALKOPT_N + i] = r[0];
             u[2 * WALKOPT_N + WALKOPT_M + i] = r[1];
         }
@@ -197,7 +120,7 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
     if (ws == NULL || in == NULL || out == NULL || in->footsteps == NULL || in->reference == NULL)
         return WALKOPT_BAD_INPUT;
     if (in->sample < 0 || in->sample >= WALKOPT_TICKS) return WALKOPT_BAD_INPUT;
-    if (in->n_reference < 2 || in->n_reference > WALKOPT_MAX_REFERENCE) return WALKOPT_BAD_INPUT;
+    if (in->n_reference != WALKOPT_N_REFERENCE) return WALKOPT_BAD_INPUT;
     if (in->n_landed != walkopt_known[in->sample] + 1) return WALKOPT_BAD_INPUT;
     if (!finite_all(in->com_x, 3) || !finite_all(in->com_y, 3) || !finite_all(in->swing, 2) ||
         !finite_all(in->footsteps, 3 * (size_t)in->n_landed) ||

@@ -37,9 +37,6 @@ extern "C" {
 #define WALKOPT_BAD_INPUT 3   /* a null pointer, NaN/inf, a sample outside the walk, ...: nothing
                                  in out is written */
 
-/* Largest n_reference accepted (3 n_reference doubles must be addressable by an int). */
-#define WALKOPT_MAX_REFERENCE (2147483647 / 3)
-
 typedef struct {
     int sample;               /* k: time in the gait, t = k T (0 <= k < WALKOPT_TICKS) */
     double com_x[3];          /* CoM x: position [m], velocity [m/s], acceleration [m/s^2] */
@@ -47,9 +44,11 @@ typedef struct {
     const double *footsteps;  /* n_landed x 3 (x, y, yaw): the feet that have landed, F_0 ... F_c */
     int n_landed;             /* c + 1; must equal the gait's count at this sample */
     double swing[2];          /* where the foot of the next footstep is now (air or ground) [m] */
-    const double *reference;  /* n_reference x 3 (x, y, yaw): the reference footsteps F_0 ... */
-    int n_reference;          /* 2 ... WALKOPT_MAX_REFERENCE; past the end the last two repeat
-                                 (steps in place) */
+    const double *reference;  /* n_reference x 3 (x, y, yaw): the reference footsteps F_0 ...,
+                                 steps in place past the stop included (walkopt_reference is the
+                                 configuration's); their values may change online, not their count */
+    int n_reference;          /* must equal WALKOPT_N_REFERENCE (the generated layouts index its
+                                 rows) */
 } walkopt_lmpc_input;
 
 typedef struct {
@@ -88,7 +87,8 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
                       walkopt_lmpc_output *out);
 
 /* The tick's QP parameters p (WALKOPT_NP doubles, column-major, in the order of
- * walkopt_qp_data's inputs) from a checked input: what walkopt_lmpc_step feeds the QP data. */
+ * walkopt_qp_data's inputs) from a checked input (as walkopt_lmpc_step checks it): what
+ * walkopt_lmpc_step feeds the QP data. */
 void walkopt_lmpc_parameters(const walkopt_lmpc_input *in, double *p);
 
 /* sizeof(walkopt_lmpc_workspace), for callers that allocate it themselves (e.g. Python). */

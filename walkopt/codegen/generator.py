@@ -26,7 +26,7 @@ from walkopt.formulation import Formulation
 from walkopt.formulation.constraints import ConstraintSet
 from walkopt.formulation.horizon import ParameterSymbols
 from walkopt.gait.feasibility import check_walkable
-from walkopt.gait.schedule import FeetState, Schedule
+from walkopt.gait.schedule import LANDED_SLOTS, FeetState, Schedule, tick_function
 
 # The C templates, solver core and harnesses: the top-level codegen/ folder, reached through the
 # link walkopt/codegen/sources in a checkout and copied there in the wheel.
@@ -93,8 +93,11 @@ def generate(
     gen = ca.CodeGenerator(
         "walkopt_qp_data.c", {"with_header": True, "casadi_int": "long long int"}
     )
+    # The tick's parameters from its layout: the Function the Python schedule evaluates.
+    tick = tick_function(f.sole, params.robot.safety_margin, N, m)
     gen.add(data)
     gen.add(matrix)
+    gen.add(tick)
     gen.generate(str(out) + "/")
     source = out / "walkopt_qp_data.c"
     source.write_text(
@@ -122,6 +125,9 @@ def generate(
     nf = t.n_footsteps
     ref = np.column_stack([schedule.reference.positions, schedule.reference.theta])
     n_rows_cop = f.rows["cop"].stop
+    if tick.size1_out("p") != offset:
+        raise ConfigError("tick parameters", tick.size1_out("p"), f"{offset} QP parameters")
+    layout_of, layouts = _layouts(schedule)
     defines = {
         "WALKOPT_N": N,
         "WALKOPT_M": m,
@@ -136,10 +142,16 @@ def generate(
         "WALKOPT_COP_ROWS": n_rows_cop,
         "WALKOPT_ROWS_PER_SAMPLE": f.sole.n_rows,
         "WALKOPT_A_NNZ": pattern.nnz(),
-        "WALKOPT_CASADI_ARG": max(data.sz_arg(), matrix.sz_arg()),
-        "WALKOPT_CASADI_RES": max(data.sz_res(), matrix.sz_res()),
-        "WALKOPT_CASADI_IW": max(data.sz_iw(), matrix.sz_iw()),
-        "WALKOPT_CASADI_W": max(data.sz_w(), matrix.sz_w()),
+        "WALKOPT_CASADI_ARG": max(fn.sz_arg() for fn in (data, matrix, tick)),
+        "WALKOPT_CASADI_RES": max(fn.sz_res() for fn in (data, matrix, tick)),
+        "WALKOPT_CASADI_IW": max(fn.sz_iw() for fn in (data, matrix, tick)),
+        "WALKOPT_CASADI_W": max(fn.sz_w() for fn in (data, matrix, tick)),
+        "WALKOPT_SLOTS": LANDED_SLOTS + m,
+        "WALKOPT_LANDED_SLOTS": LANDED_SLOTS,
+        "WALKOPT_TICK_RES": tick.n_out(),
+        "WALKOPT_TICK_IW": tick.sz_iw(),
+        "WALKOPT_TICK_W": tick.sz_w(),
+        "WALKOPT_N_LAYOUTS": len(layouts),
         "WALKOPT_N_KEY": len(key_index),
         "WALKOPT_N_PHASES": len(grams),
     }
@@ -181,7 +193,23 @@ def generate(
         _array("walkopt_A_struct_col", np.array(pattern.row() or [0]), "int"),
         _array("walkopt_sole_normals", f.sole.normals),
         _array("walkopt_sole_offsets", f.sole.offsets),
-        "/* footsteps supporting sample s (the second is -1 in single support) */",
+        "/* the tick layouts (gait/schedule.py, Schedule.layout): the layout of each sample, and",
+        " * per layout share, yaw_of, pair (N x SLOTS, column-major), the reference rows, sides",
+        " * and swing times [s] of the future footsteps */",
+        _array("walkopt_layout_of", np.array(layout_of), "int"),
+        *(
+            _array(f"walkopt_layout_{name}", np.array([x[name] for x in layouts]), ctype, rows=True)
+            for name, ctype in (
+                ("share", "double"),
+                ("yaw_of", "double"),
+                ("pair", "double"),
+                ("reference_rows", "int"),
+                ("step_side", "double"),
+                ("swing_time", "double"),
+            )
+        ),
+        "/* for callers' plants (main.c): the sole, the support of each sample (footsteps; the",
+        " * second is -1 in single support), touchdown and lift-off samples */",
         _array("walkopt_support", support, "int", rows=True),
         _array("walkopt_known", np.array([t.known(k) for k in range(t.end_sample)]), "int"),
         _array("walkopt_touchdown", np.array([max(t.touchdown(j), -1) for j in range(nf)]), "int"),
@@ -198,6 +226,29 @@ def generate(
     for name in ("wqp.c", "wqp.h"):
         shutil.copy(ROOT / "solver" / name, out / name)
     return out
+
+
+def _layouts(schedule: Schedule) -> tuple[list[int], list[dict[str, np.ndarray]]]:
+    """The layout index of every sample of the walk and the distinct layouts, flattened
+    column-major as the tick Function reads them."""
+    index: dict[bytes, int] = {}
+    layout_of, layouts = [], []
+    for k in range(schedule.timing.end_sample):
+        x = schedule.layout(k)
+        flat = {
+            "share": x.share.ravel(order="F"),
+            "yaw_of": x.yaw_of.ravel(order="F"),
+            "pair": x.pair.ravel(order="F"),
+            "reference_rows": x.reference_rows,
+            "step_side": x.step_side,
+            "swing_time": x.swing_time,
+        }
+        key = b"".join(np.asarray(v, dtype=float).tobytes() for v in flat.values())
+        if key not in index:
+            index[key] = len(layouts)
+            layouts.append(flat)
+        layout_of.append(index[key])
+    return layout_of, layouts
 
 
 def _phases(

@@ -79,8 +79,7 @@ class CMPC(MPCBase):
         if hasattr(self, "_ws") and self.lib.walkopt_lmpc_init(self._ws) != 0:
             raise ConfigError("C workspace", "init", "walkopt_lmpc_init returning 0")
 
-    def step(self, k: int, state: CoMState, feet: FeetState) -> tuple[int, np.ndarray, int]:
-        """Call ``walkopt_lmpc_step``: (status, solution u (n,), fallback flag)."""
+    def _input(self, k: int, state: CoMState, feet: FeetState) -> ctypes.Structure:
         landed = np.ascontiguousarray(np.column_stack([feet.positions, feet.theta]), dtype=float)
         dp = ctypes.POINTER(ctypes.c_double)
         inp = self._Input(
@@ -93,10 +92,27 @@ class CMPC(MPCBase):
             self._reference.ctypes.data_as(dp),
             len(self._reference),
         )
-        out = self._Output()
+        inp._landed = landed  # keep the array alive as long as the struct points into it
+        return inp
+
+    def step(self, k: int, state: CoMState, feet: FeetState) -> tuple[int, np.ndarray, int]:
+        """Call ``walkopt_lmpc_step``: (status, solution u (n,), fallback flag)."""
+        inp, out = self._input(k, state, feet), self._Output()
         status = self.lib.walkopt_lmpc_step(self._ws, ctypes.byref(inp), ctypes.byref(out))
         self.last_iterations = out.iterations
         return status, np.array(out.u), out.fallback
+
+    def parameter_vector(self, k: int, state: CoMState, feet: FeetState) -> np.ndarray:
+        """The C's QP parameters of the tick (``walkopt_lmpc_parameters``), (n_p,): every input of
+        the QP Function stacked column-major. The tick is checked by the Python schedule first
+        (the C entry point expects a checked input)."""
+        self.schedule.slots(self.schedule.layout(k), feet)
+        p = np.zeros(self.formulation.pack(self.schedule.parameters(k, state, feet)).size)
+        inp = self._input(k, state, feet)
+        self.lib.walkopt_lmpc_parameters(
+            ctypes.byref(inp), p.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+        )
+        return p
 
     def solve(self, k: int, state: CoMState, feet: FeetState) -> Plan:
         start = time.perf_counter()

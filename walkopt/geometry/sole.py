@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import casadi as ca
@@ -110,7 +111,7 @@ class Sole:
         """Number of (two-sided) CoP rows per sample."""
         return len(self.rows)
 
-    def double_support_extension(self, v: np.ndarray) -> np.ndarray:
+    def double_support_extension(self, v: np.ndarray | ca.SX) -> np.ndarray | ca.SX:
         """Offsets to add, (V,), so that the polygon around the midpoint holds both feet.
 
         For two feet of the same orientation whose centres differ by ``v`` (foot frame, (2,)), the
@@ -118,18 +119,31 @@ class Sole:
         when the sole has two edges parallel to ``v`` (a rectangle with the feet side by side, the
         start and stop postures). Otherwise it would be larger than the hull, so no extension is
         added: the sole centred on the midpoint lies inside the hull (conservative).
+
+        One expression serves numbers (a (V,) array) and CasADi symbols (the generated C's tick
+        parameters, :mod:`walkopt.gait.schedule`).
         """
-        v = np.asarray(v, dtype=float)
-        norm = np.linalg.norm(v)
-        if norm < 1e-12:
-            return np.zeros(len(self.offsets))
-        along = self.normals @ (v / norm)
-        perpendicular = np.abs(along) < 1e-9
+        if isinstance(v, (ca.SX, ca.MX)):
+            return self._extension_expression(v)
+        return np.array(self._extension(np.asarray(v, dtype=float))).ravel()
+
+    @cached_property
+    def _extension(self) -> ca.Function:
+        v = ca.SX.sym("v", 2)
+        return ca.Function("double_support_extension", [v], [self._extension_expression(v)])
+
+    def _extension_expression(self, v: ca.SX) -> ca.SX:
+        norm = ca.sqrt(v[0] ** 2 + v[1] ** 2)
+        along = ca.mtimes(ca.DM(self.normals), v)  # n_e · v
+        side = ca.mtimes(ca.DM(self.normals), ca.vertcat(-v[1], v[0]))  # n_e · v⟂
         # Both sides need an edge parallel to v: edges whose normals are +w and -w, w ⟂ v.
-        side = self.normals @ np.array([-v[1], v[0]]) / norm
-        if np.any(perpendicular & (side > 0)) and np.any(perpendicular & (side < 0)):
-            return np.abs(self.normals @ v) / 2
-        return np.zeros(len(self.offsets))
+        pos, neg = 0, 0
+        for e in range(len(self.offsets)):
+            parallel = ca.fabs(along[e]) < 1e-9 * norm
+            pos = ca.logic_or(pos, ca.logic_and(parallel, side[e] > 0))
+            neg = ca.logic_or(neg, ca.logic_and(parallel, side[e] < 0))
+        extend = ca.logic_and(ca.logic_and(pos, neg), norm >= 1e-12)
+        return ca.if_else(extend, ca.fabs(along) / 2, ca.SX.zeros(len(self.offsets)))
 
     def world_vertices(self, position: np.ndarray, theta: float) -> np.ndarray:
         """Vertices (V, 2) of the sole placed at ``position`` (2,) [m] with yaw ``theta`` [rad]."""

@@ -7,7 +7,9 @@ MPC (:func:`~walkopt.analysis.bench.recording.record_ticks`); then, in each of `
 ``repeats`` replays:
 
 - ``bench_lmpc`` (``codegen/harness/bench_lmpc.c``): ``walkopt_lmpc_step`` per tick, QP data
-  assembly + solve, warm start and workspace carried from tick to tick as in a control loop;
+  assembly + solve, warm start and workspace carried from tick to tick as in a control loop; and
+  per tick the assembly alone, so that "solve only" (the step's best less the assembly's best) is
+  set beside DAQP's solve;
 - ``bench_daqp`` (``codegen/harness/bench_daqp.c``): DAQP from its C API at its best documented
   mode: workspace set up once (H factorised once), per tick f, A and the bounds updated and solved
   from the previous working set shifted one sample: solve only, the QP data given;
@@ -77,8 +79,7 @@ def _write_inputs(rec: Recording, ticks: Path, qps: Path) -> None:
     header = [A0.shape[1], A0.shape[0], len(rec.qps), f.rows["cop"].stop, f.sole.n_rows]
     parts = [np.array(header, dtype=np.int32).tobytes(), np.array(rec.qps[0]["H"]).tobytes()]
     for (k, *_), q in zip(rec.ticks, rec.qps, strict=True):
-        row = [[float(k)], np.ravel(q["g"]), np.array(q["A"]).ravel(), np.ravel(q["lba"]),
-               np.ravel(q["uba"])]  # fmt: skip
+        row = [[float(k)], *(np.array(q[n]).ravel() for n in ("g", "A", "lba", "uba"))]
         parts.append(np.concatenate(row).astype(float).tobytes())
     qps.write_bytes(b"".join(parts))
 
@@ -176,8 +177,9 @@ def run_c_bench(
                 res = np.frombuffer(
                     (tmp / f"o_{'base' if name == 'baseline' else name}").read_bytes(), dtype
                 )
-                for key in ("median_us", "p99_us", "max_us"):
-                    out[f"{name}_{key}"] = float(np.median([x[name][key] for x in per_round]))
+                for key in ("median_us", "p99_us", "max_us", "solve_median_us", "solve_p99_us"):
+                    if key in per_round[0][name]:
+                        out[f"{name}_{key}"] = float(np.median([x[name][key] for x in per_round]))
                 out[f"{name}_failures"] = int((res["s"] != 0).sum())
                 out[f"{name}_max_diff_to_qpoases"] = float(np.abs(res["u"] - reference).max())
                 if name != "ours":
@@ -199,10 +201,15 @@ def c_table(c: dict, peers: dict | None = None) -> str:
     """Markdown: per horizon ours and DAQP (median / p99 µs, ratios, exactness); then each Python
     peer's time as a ratio of ours at N = 15."""
     lines = [f"{c['flags']}; {c['rounds']} rounds, best of {c['repeats']} replays per tick, core {c['core']}", "",
-             "| N | ticks | ours: walkopt_lmpc_step, assembly + solve, median / p99 [µs] | DAQP warm, solve only, median / p99 [µs] | DAQP / ours, median | DAQP / ours, p99 | ours: failures, max diff to qpOASES | DAQP: max diff |",
-             "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+             "| N | ticks | ours: walkopt_lmpc_step, assembly + solve, median / p99 [µs] | ours: solve only, median / p99 [µs] | DAQP warm, solve only, median / p99 [µs] | DAQP / ours, median | DAQP / ours, p99 | ours: failures, max diff to qpOASES | DAQP: max diff |",
+             "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for N, r in c["horizons"].items():
-        lines.append(f"| {N} | {r['ticks']} | {r['ours_median_us']:.2f} / {r['ours_p99_us']:.2f} | "
+        solve = (
+            f"{r['ours_solve_median_us']:.2f} / {r['ours_solve_p99_us']:.2f}"
+            if "ours_solve_median_us" in r
+            else "—"
+        )
+        lines.append(f"| {N} | {r['ticks']} | {r['ours_median_us']:.2f} / {r['ours_p99_us']:.2f} | {solve} | "
                      f"{r['daqp_median_us']:.2f} / {r['daqp_p99_us']:.2f} | {r['daqp_over_ours_median']:.2f} | "
                      f"{r['daqp_over_ours_p99']:.2f} | {r['ours_failures']}, {r['ours_max_diff_to_qpoases']:.1e} | "
                      f"{r['daqp_max_diff_to_qpoases']:.1e} |")  # fmt: skip
