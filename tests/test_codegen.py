@@ -19,6 +19,7 @@ from walkopt.formulation.constraints import constraint_set
 from walkopt.gait.schedule import FeetState
 from walkopt.model.dynamics import CoMState
 from walkopt.simulation.closed_loop import simulate
+from walkopt.simulation.push import Push
 from walkopt.simulation.scenarios import (
     SCENARIOS,
     get_scenario,
@@ -83,6 +84,55 @@ def test_sanitizers_find_nothing(generated, tmp_path):
     r = subprocess.run([str(exe)], capture_output=True, text=True, timeout=600, env=env)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "runtime error" not in r.stderr and "AddressSanitizer" not in r.stderr
+
+
+def test_sanitizers_with_adaptive_timing_and_a_push(tmp_path):
+    """The C closed loop of main.c with gait.step_timing = adaptive and a push (CLI arguments) that
+    brings the next touchdown 3 samples forward: clean under ASan and UBSan, and the footsteps and
+    CoM equal to the Python closed loop's (whose plant main.c's is)."""
+    out = tmp_path / "gen"
+    r = subprocess.run([sys.executable, "-m", "walkopt", "codegen", "--out", str(out),
+                        "--set", "gait.step_timing=adaptive"],
+                       capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    exe = tmp_path / "walkopt_asan"
+    flags = [*STRICT.split(), "-O1", "-g", "-fsanitize=address,undefined", "-fno-omit-frame-pointer",
+             "-fno-sanitize-recover=all"]  # fmt: skip
+    srcs = [str(out / f) for f in ("main.c", "walkopt_lmpc.c", "walkopt_qp_data.c", "wqp.c")]
+    r = subprocess.run(["cc", *flags, "-o", str(exe), *srcs, "-lm"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    r = subprocess.run([str(exe), "15", "0", "0.15"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "runtime error" not in r.stderr and "AddressSanitizer" not in r.stderr
+    ticks, steps = _csv(r.stdout)
+    p = Params().with_overrides({"gait.step_timing": "adaptive"})
+    py = simulate(p, Push(1.5, np.array([0.0, 0.15])))
+    assert py.timing.delays == (0, -3) and py.diverged is None
+    assert len(ticks) == py.ticks and np.all(ticks[:, -1] == 0)
+    np.testing.assert_allclose(ticks[:, 1:3], py.states[:-1, 0, :], atol=1e-8)
+    np.testing.assert_allclose(steps[:, 1:3], py.footsteps, atol=1e-8)
+
+
+@pytest.mark.parametrize(
+    "scenario,dv,delays",
+    [
+        ("lateral-push", 0.25, (0, -2)),  # toward the swing side: the next touchdown earlier
+        ("lateral-push", -0.2, (0, 3)),  # toward the stance side: held back
+        ("diagonal-push", 0.3, (0, -2)),
+    ],
+)
+def test_c_closed_loop_with_adaptive_timing_equals_python(scenario, dv, delays):
+    """Step timing adaptation in the C (candidate layouts as tables, each solved by wqp, the lowest
+    full cost kept): the same touchdowns as the Python MPC, the closed loops equal to 1e-8."""
+    p = load_scenario_params(scenario, overrides=["gait.step_timing=adaptive"])
+    push = scenario_push(get_scenario(scenario), p)
+    push = Push(push.time, push.dv / np.linalg.norm(push.dv) * dv)
+    a, b = simulate(p, push), simulate(p.with_overrides({"solver.backend": "c"}), push)
+    assert a.timing.delays == b.timing.delays == delays
+    assert a.diverged is None and b.diverged is None and b.failure is None
+    np.testing.assert_array_equal(a.touchdown_times, b.touchdown_times)
+    assert np.abs(a.jerks - b.jerks).max() < 1e-8
+    assert np.abs(a.footsteps - b.footsteps).max() < 1e-8
 
 
 HEXAGON = (

@@ -125,7 +125,10 @@ def test_swing_foot_trajectories_follow_the_actual_touchdowns(pushed):
         ({"gait.single_support_max": float("inf")}, "gait.single_support_max = inf"),
         ({"gait.min_reaction_time": -0.1}, "gait.min_reaction_time = -0.1"),
         ({"gait.min_reaction_time": float("nan")}, "gait.min_reaction_time = nan"),
-        ({"gait.step_timing": "adaptive", "solver.backend": "c"}, "gait.step_timing = 'adaptive'"),
+        (
+            {"footsteps.relaxed_weight": 0.5, "solver.backend": "c"},
+            "footsteps.relaxed_weight = 0.5",
+        ),
         (
             {"gait.step_timing": "adaptive", "footsteps.mode": "nonlinear"},
             "gait.step_timing = 'adaptive'",

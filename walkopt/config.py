@@ -374,11 +374,11 @@ class Params:
                 "fixed with footsteps.mode = nonlinear (timing adaptation is in the linear MPC)",
             )
         if self.solver.backend == "c":  # the generated C MPC: linear, adaptive, its own solver
-            if self.gait.step_timing != "fixed":
+            if self.footsteps.relaxed_weight != 0:
                 raise ConfigError(
-                    "gait.step_timing",
-                    self.gait.step_timing,
-                    "fixed with solver.backend = c (the generated C MPC has no timing adaptation)",
+                    "footsteps.relaxed_weight",
+                    self.footsteps.relaxed_weight,
+                    "0 with solver.backend = c (the generated C MPC has no relaxed variant)",
                 )
             if self.footsteps.mode != "adaptive":
                 raise ConfigError(

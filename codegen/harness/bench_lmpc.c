@@ -33,7 +33,7 @@ static double assembly_time(walkopt_lmpc_workspace *scratch, const walkopt_lmpc_
     double t0 = now();
     int i;
     walkopt_lmpc_parameters(in, scratch->param);
-    for (i = 0; i < WALKOPT_CASADI_ARG; ++i) arg[i] = scratch->param + walkopt_param_start[i];
+    for (i = 0; i < WALKOPT_N_INPUTS; ++i) arg[i] = scratch->param + walkopt_param_start[i];
     res[0] = scratch->g;
     res[1] = scratch->lba;
     res[2] = scratch->uba;

@@ -1,17 +1,29 @@
-/* Example: the unperturbed walk in closed loop, in C. Prints, as CSV, the CoM and CoP at every
- * tick, then the footsteps that landed. `make run` builds and runs it. */
+/* Example: the walk in closed loop, in C. Prints, as CSV, the CoM and CoP at every tick, then the
+ * footsteps that landed. `make run` builds and runs it unperturbed;
+ * `./walkopt_main K DVX DVY` adds (DVX, DVY) [m/s] to the CoM velocity at sample K, before that
+ * tick's decision (a push). */
 #include <stdio.h>
+#include <stdlib.h>
 
 #include "walkopt_lmpc.h"
 
-int main(void) {
+int main(int argc, char **argv) {
     static walkopt_lmpc_workspace ws;
     walkopt_lmpc_input in;
     walkopt_lmpc_output out;
     double footsteps[WALKOPT_N_FOOTSTEPS][3];
     double x[3], y[3], swing[2];
     const double T = WALKOPT_T, h_g = WALKOPT_COM_HEIGHT / WALKOPT_GRAVITY;
-    int k, i, landed = 2, status;
+    int k, i, landed = 2, status, push_sample = -1, end = WALKOPT_TICKS;
+    double push[2] = {0.0, 0.0};
+    if (argc == 4) {
+        push_sample = atoi(argv[1]);
+        push[0] = atof(argv[2]);
+        push[1] = atof(argv[3]);
+    } else if (argc != 1) {
+        fprintf(stderr, "usage: %s [K DVX DVY]\n", argv[0]);
+        return 2;
+    }
     if (walkopt_lmpc_init(&ws) != WALKOPT_OK) return 1;
     for (i = 0; i < 2; ++i) {
         footsteps[i][0] = walkopt_reference[i][0];
@@ -24,8 +36,12 @@ int main(void) {
     swing[0] = footsteps[0][0];
     swing[1] = footsteps[0][1];
     printf("time_s,com_x_m,com_y_m,cop_x_m,cop_y_m,jerk_x,jerk_y,status\n");
-    for (k = 0; k < WALKOPT_TICKS; ++k) {
+    for (k = 0; k < end; ++k) {
         const int next = landed;
+        if (k == push_sample) {
+            x[1] += push[0];
+            y[1] += push[1];
+        }
         in.sample = k;
         for (i = 0; i < 3; ++i) {
             in.com_x[i] = x[i];
@@ -48,12 +64,14 @@ int main(void) {
         y[0] += T * y[1] + T * T / 2 * y[2] + T * T * T / 6 * out.jerk[1];
         y[1] += T * y[2] + T * T / 2 * out.jerk[1];
         y[2] += T * out.jerk[1];
-        /* the swing foot moves straight to the planned footstep, landing at touchdown */
-        if (next < WALKOPT_N_FOOTSTEPS && k >= walkopt_liftoff[next]) {
-            const int left = walkopt_touchdown[next] - k;
+        /* the swing foot moves straight to the planned footstep, landing at the touchdown the
+         * tick chose (the nominal one unless step timing is adaptive) */
+        if (out.touchdown >= 0 && k >= out.liftoff) {
+            const int left = out.touchdown - k;
             swing[0] += (out.footsteps[0][0] - swing[0]) / left;
             swing[1] += (out.footsteps[0][1] - swing[1]) / left;
             if (left == 1) {
+                if (next == WALKOPT_N_FOOTSTEPS - 1) end = k + 1 + WALKOPT_TICKS - walkopt_touchdown[next];
                 footsteps[next][0] = out.footsteps[0][0];
                 footsteps[next][1] = out.footsteps[0][1];
                 footsteps[next][2] = walkopt_reference[next][2];

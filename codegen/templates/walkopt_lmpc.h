@@ -13,6 +13,11 @@
  * set shifted by one sample).
  * Sizes are in walkopt_tables.h.
  *
+ * With gait.step_timing = adaptive (WALKOPT_ADAPTIVE_TIMING), a tick that sees the CoM velocity off
+ * the last plan's prediction (a push) may move the next touchdown: the candidate touchdowns'
+ * layouts are generated tables, each candidate is solved in turn and the lowest full cost wins,
+ * as in the Python MPC. out->liftoff / out->touchdown say when the next foot moves.
+ *
  * The workspace holds no pointers: it may be copied (struct assignment, memcpy) and the copy
  * stepped independently of the original.
  */
@@ -55,8 +60,10 @@ typedef struct {
     double jerk[2];                   /* the CoM jerk to apply for T [m/s^3], x and y */
     double footsteps[WALKOPT_M][2];   /* planned footsteps F_{c+1} ... F_{c+M} [m] */
     double u[WALKOPT_NV];             /* the whole solution (X''', X^f, Y''', Y^f) */
-    int iterations;                   /* QP iterations */
+    int iterations;                   /* QP iterations (of every touchdown candidate solved) */
     int fallback;                     /* WALKOPT_FALLBACK_*: what out holds after a failure */
+    int liftoff, touchdown;           /* samples at which the foot of F_{c+1} lifts off and lands,
+                                         under the timing this tick chose (-1: no step left) */
 } walkopt_lmpc_output;
 
 typedef struct {
@@ -74,6 +81,13 @@ typedef struct {
     int n_warm;
     int last_sample, last_landed;     /* of the last solution (-1: none) */
     double last_u[WALKOPT_NV];
+    /* step timing (WALKOPT_ADAPTIVE_TIMING): the nominal timing delayed by `shift` samples, and
+     * the footstep re-timed after the push detected at retime_detect, landing at
+     * retime_touchdown (-1: none); the CoM velocity predicted for predicted_sample */
+    int shift, retime_step, retime_detect, retime_touchdown, predicted_sample;
+    double predicted_velocity[2];
+    double cand_param[WALKOPT_NP], cand_u[WALKOPT_NV];  /* a touchdown candidate's tick */
+    int cand_warm[WALKOPT_NV], next_warm[WALKOPT_NV];
     double u[WALKOPT_NV];             /* the solver's output, copied to out once checked */
 } walkopt_lmpc_workspace;
 
@@ -87,8 +101,8 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
                       walkopt_lmpc_output *out);
 
 /* The tick's QP parameters p (WALKOPT_NP doubles, column-major, in the order of
- * walkopt_qp_data's inputs) from a checked input (as walkopt_lmpc_step checks it): what
- * walkopt_lmpc_step feeds the QP data. */
+ * walkopt_qp_data's inputs) at the nominal timing from a checked input (as walkopt_lmpc_step
+ * checks it): what walkopt_lmpc_step feeds the QP data. */
 void walkopt_lmpc_parameters(const walkopt_lmpc_input *in, double *p);
 
 /* sizeof(walkopt_lmpc_workspace), for callers that allocate it themselves (e.g. Python). */

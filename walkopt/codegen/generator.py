@@ -14,6 +14,7 @@ only a C99 compiler and libm.
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 from pathlib import Path
 
@@ -26,7 +27,7 @@ from walkopt.formulation import Formulation
 from walkopt.formulation.constraints import ConstraintSet
 from walkopt.formulation.horizon import ParameterSymbols
 from walkopt.gait.feasibility import check_walkable
-from walkopt.gait.schedule import LANDED_SLOTS, FeetState, Schedule, tick_function
+from walkopt.gait.schedule import LANDED_SLOTS, FeetState, Schedule, TickLayout, tick_function
 
 # The C templates, solver core and harnesses: the top-level codegen/ folder, reached through the
 # link walkopt/codegen/sources in a checkout and copied there in the wheel.
@@ -64,6 +65,12 @@ def generate(
     params = check_walkable(params or Params())
     if params.footsteps.mode != "adaptive":
         raise ConfigError("footsteps.mode", params.footsteps.mode, "adaptive (the C MPC's scheme)")
+    if params.footsteps.relaxed_weight != 0:
+        raise ConfigError(
+            "footsteps.relaxed_weight",
+            params.footsteps.relaxed_weight,
+            "0 (the generated C MPC has no relaxed variant)",
+        )
     f = Formulation(params, extra_constraints, footsteps_free=True, orientations_free=False)
     schedule = Schedule.from_params(params, f.sole, f.N, f.m)
     if not f.constant_hessian:
@@ -95,9 +102,18 @@ def generate(
     )
     # The tick's parameters from its layout: the Function the Python schedule evaluates.
     tick = tick_function(f.sole, params.robot.safety_margin, N, m)
-    gen.add(data)
-    gen.add(matrix)
-    gen.add(tick)
+    functions = [data, matrix, tick]
+    if params.gait.step_timing == "adaptive":
+        # choosing among touchdown candidates: the full cost (15) of a solution, constant terms
+        # included, and the CoM velocity it predicts at the next sample (push detection)
+        u = ca.SX.sym("u", f.n_variables)
+        functions.append(
+            ca.Function("walkopt_cost", [f.nlp.w, f.nlp.p], [f.nlp.f], ["u", "p"], ["f"])
+        )
+        velocity = f.predict(u, *inputs)[2][0, :].T
+        functions.append(ca.Function("walkopt_next_velocity", [u, *inputs], [velocity]))
+    for fn in functions:
+        gen.add(fn)
     gen.generate(str(out) + "/")
     source = out / "walkopt_qp_data.c"
     source.write_text(
@@ -127,7 +143,9 @@ def generate(
     n_rows_cop = f.rows["cop"].stop
     if tick.size1_out("p") != offset:
         raise ConfigError("tick parameters", tick.size1_out("p"), f"{offset} QP parameters")
-    layout_of, layouts = _layouts(schedule)
+    layouts = _Layouts()
+    layout_of = [layouts.add(schedule.layout(k)) for k in range(t.end_sample)]
+    candidates = _candidates(schedule, params, layouts)
     defines = {
         "WALKOPT_N": N,
         "WALKOPT_M": m,
@@ -135,6 +153,7 @@ def generate(
         "WALKOPT_NV": f.n_variables,
         "WALKOPT_NR": int(A.shape[0]),
         "WALKOPT_NP": offset,
+        "WALKOPT_N_INPUTS": len(shapes),
         "WALKOPT_TICKS": t.end_sample,
         "WALKOPT_N_SINGLE": t.n_single,
         "WALKOPT_N_FOOTSTEPS": nf,
@@ -142,16 +161,19 @@ def generate(
         "WALKOPT_COP_ROWS": n_rows_cop,
         "WALKOPT_ROWS_PER_SAMPLE": f.sole.n_rows,
         "WALKOPT_A_NNZ": pattern.nnz(),
-        "WALKOPT_CASADI_ARG": max(fn.sz_arg() for fn in (data, matrix, tick)),
-        "WALKOPT_CASADI_RES": max(fn.sz_res() for fn in (data, matrix, tick)),
-        "WALKOPT_CASADI_IW": max(fn.sz_iw() for fn in (data, matrix, tick)),
-        "WALKOPT_CASADI_W": max(fn.sz_w() for fn in (data, matrix, tick)),
+        "WALKOPT_CASADI_ARG": max(fn.sz_arg() for fn in functions),
+        "WALKOPT_CASADI_RES": max(fn.sz_res() for fn in functions),
+        "WALKOPT_CASADI_IW": max(fn.sz_iw() for fn in functions),
+        "WALKOPT_CASADI_W": max(fn.sz_w() for fn in functions),
         "WALKOPT_SLOTS": LANDED_SLOTS + m,
         "WALKOPT_LANDED_SLOTS": LANDED_SLOTS,
         "WALKOPT_TICK_RES": tick.n_out(),
         "WALKOPT_TICK_IW": tick.sz_iw(),
         "WALKOPT_TICK_W": tick.sz_w(),
-        "WALKOPT_N_LAYOUTS": len(layouts),
+        "WALKOPT_N_LAYOUTS": len(layouts.flat),
+        "WALKOPT_ADAPTIVE_TIMING": int(params.gait.step_timing == "adaptive"),
+        "WALKOPT_REACTION_SAMPLES": t.reaction_samples(params.gait.min_reaction_time),
+        "WALKOPT_N_CANDIDATES": len(candidates["touchdown"]),
         "WALKOPT_N_KEY": len(key_index),
         "WALKOPT_N_PHASES": len(grams),
     }
@@ -198,7 +220,7 @@ def generate(
         " * and swing times [s] of the future footsteps */",
         _array("walkopt_layout_of", np.array(layout_of), "int"),
         *(
-            _array(f"walkopt_layout_{name}", np.array([x[name] for x in layouts]), ctype, rows=True)
+            _array(f"walkopt_layout_{name}", np.array([x[name] for x in layouts.flat]), ctype, True)
             for name, ctype in (
                 ("share", "double"),
                 ("yaw_of", "double"),
@@ -208,6 +230,14 @@ def generate(
                 ("swing_time", "double"),
             )
         ),
+        "/* step timing adaptation: per nominal sample, the other touchdown samples of the next",
+        " * footstep (entries walkopt_candidate_start[k] .. [k+1]-1), the tick's layout under",
+        " * each (-1: none) and whether the horizon fits */",
+        *(
+            _array(f"walkopt_candidate_{name}", np.array(v or [0]), "int")
+            for name, v in candidates.items()
+        ),
+        f"#define WALKOPT_PUSH_DETECTION {params.footsteps.push_detection!r}",
         "/* for callers' plants (main.c): the sole, the support of each sample (footsteps; the",
         " * second is -1 in single support), touchdown and lift-off samples */",
         _array("walkopt_support", support, "int", rows=True),
@@ -228,13 +258,14 @@ def generate(
     return out
 
 
-def _layouts(schedule: Schedule) -> tuple[list[int], list[dict[str, np.ndarray]]]:
-    """The layout index of every sample of the walk and the distinct layouts, flattened
-    column-major as the tick Function reads them."""
-    index: dict[bytes, int] = {}
-    layout_of, layouts = [], []
-    for k in range(schedule.timing.end_sample):
-        x = schedule.layout(k)
+class _Layouts:
+    """Distinct tick layouts, flattened column-major as the tick Function reads them."""
+
+    def __init__(self) -> None:
+        self.index: dict[bytes, int] = {}
+        self.flat: list[dict[str, np.ndarray]] = []
+
+    def add(self, x: TickLayout) -> int:
         flat = {
             "share": x.share.ravel(order="F"),
             "yaw_of": x.yaw_of.ravel(order="F"),
@@ -244,11 +275,41 @@ def _layouts(schedule: Schedule) -> tuple[list[int], list[dict[str, np.ndarray]]
             "swing_time": x.swing_time,
         }
         key = b"".join(np.asarray(v, dtype=float).tobytes() for v in flat.values())
-        if key not in index:
-            index[key] = len(layouts)
-            layouts.append(flat)
-        layout_of.append(index[key])
-    return layout_of, layouts
+        if key not in self.index:
+            self.index[key] = len(self.flat)
+            self.flat.append(flat)
+        return self.index[key]
+
+
+def _candidates(schedule: Schedule, params: Params, layouts: _Layouts) -> dict[str, list[int]]:
+    """For ``gait.step_timing = adaptive``: per sample k of the nominal walk, the touchdown
+    samples s the footstep j = F_{c+1} may be moved to
+    (:meth:`~walkopt.gait.timing.GaitTiming.touchdown_window`), and j = F_c too while a delay could
+    still hold it in the air; the layout of the tick under each (-1: the horizon would need more
+    than m footsteps) and whether it fits (``horizon_fits``). Entries ``start[k]`` …
+    ``start[k + 1] - 1``. Empty with fixed timing."""
+    t, g = schedule.timing, params.gait
+    out: dict[str, list[int]] = {"start": [], "step": [], "touchdown": [], "layout": [], "fits": []}
+    for k in range(t.end_sample):
+        out["start"].append(len(out["touchdown"]))
+        if g.step_timing != "adaptive":
+            continue
+        c = t.known(k)
+        for j in (c, c + 1):
+            if not 2 <= j < t.n_footsteps:
+                continue
+            for s in t.touchdown_window(j, k, g.single_support_min, g.single_support_max):
+                timing = t.with_touchdown(j, s)
+                fits = timing.horizon_fits(k, j - 1, schedule.N, schedule.m)
+                try:
+                    index = layouts.add(dataclasses.replace(schedule, timing=timing).layout(k))
+                except ConfigError:  # a support beyond the m footstep slots
+                    index, fits = -1, False
+                for name, v in zip(out, (None, j, s, index, int(fits)), strict=True):
+                    if v is not None:
+                        out[name].append(v)
+    out["start"].append(len(out["touchdown"]))
+    return out
 
 
 def _phases(

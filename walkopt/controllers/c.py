@@ -8,6 +8,7 @@ trajectories are computed from the C solution with the Python formulation's ``pr
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import time
 from collections.abc import Sequence
 
@@ -63,6 +64,8 @@ class CMPC(MPCBase):
                 ("u", ctypes.c_double * nv),
                 ("iterations", ctypes.c_int),
                 ("fallback", ctypes.c_int),
+                ("liftoff", ctypes.c_int),
+                ("touchdown", ctypes.c_int),
             ]
 
         self._Input, self._Output = Input, Output
@@ -71,11 +74,13 @@ class CMPC(MPCBase):
         self._reference = np.ascontiguousarray(
             np.column_stack([self.reference.positions, self.reference.theta])
         )
+        self._nominal_schedule = self.schedule
         self.reset()
         self.last_iterations = 0
 
     def reset(self) -> None:
         super().reset()
+        self.schedule = self._nominal_schedule
         if hasattr(self, "_ws") and self.lib.walkopt_lmpc_init(self._ws) != 0:
             raise ConfigError("C workspace", "init", "walkopt_lmpc_init returning 0")
 
@@ -100,6 +105,11 @@ class CMPC(MPCBase):
         inp, out = self._input(k, state, feet), self._Output()
         status = self.lib.walkopt_lmpc_step(self._ws, ctypes.byref(inp), ctypes.byref(out))
         self.last_iterations = out.iterations
+        j = len(feet.positions)  # F_{c+1}
+        if status != 3 and out.touchdown >= 0 and out.touchdown != self.timing.touchdown(j):
+            # the C moved the next touchdown (gait.step_timing = adaptive): follow its timing
+            timing = self.timing.with_touchdown(j, out.touchdown)
+            self.schedule = dataclasses.replace(self.schedule, timing=timing)
         return status, np.array(out.u), out.fallback
 
     def parameter_vector(self, k: int, state: CoMState, feet: FeetState) -> np.ndarray:

@@ -24,7 +24,6 @@ from walkopt.controllers.plan import Plan
 from walkopt.formulation import Formulation
 from walkopt.formulation.constraints import ConstraintSet
 from walkopt.gait.schedule import FeetState
-from walkopt.gait.timing import GaitTiming
 from walkopt.model.dynamics import CoMState
 from walkopt.solvers import QPSolver
 
@@ -92,28 +91,13 @@ class WalkingMPC(MPCBase):
         if self._retime is None or self._retime[1] != c + 1 or not 2 <= c + 1 < t.n_footsteps:
             return []
         k_detect, j = self._retime
-        liftoff, T = t.liftoff(j), t.T
-        earliest = max(
-            k + 1,
-            liftoff + round(g.single_support_min / T),
-            k_detect + int(np.ceil(g.min_reaction_time / T - 1e-9)),
-        )
+        earliest = k_detect + t.reaction_samples(g.min_reaction_time)
+        N, m = self.formulation.N, self.formulation.m
         out = [t.touchdown(j)]
-        for s in range(earliest, liftoff + round(g.single_support_max / T) + 1):
-            if s != out[0] and self._fits(t.with_touchdown(j, s), k, c):
+        for s in t.touchdown_window(j, k, g.single_support_min, g.single_support_max):
+            if s >= earliest and s != out[0] and t.with_touchdown(j, s).horizon_fits(k, c, N, m):
                 out.append(s)
         return out
-
-    def _fits(self, timing: GaitTiming, k: int, c: int) -> bool:
-        """Whether the horizon of tick k under ``timing`` refers to at most m future footsteps
-        (the formulation has m footstep variables)."""
-        future = {
-            j
-            for i in range(1, self.formulation.N + 1)
-            for j in timing.support(k + i).footsteps
-            if j > c
-        }
-        return len(future) <= self.formulation.m
 
     def _cost(self, formulation: Formulation) -> ca.Function:
         """The full cost (15), constant terms included, as Function(u, p) (candidates with other

@@ -20,6 +20,7 @@ shifts by the same amount. Without delays (the default) the arithmetic is the fi
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 from walkopt.config import GaitParams
@@ -160,6 +161,25 @@ class GaitTiming:
             }
             m = max(m, len(future))
         return m
+
+    def touchdown_window(self, j: int, k: int, single_support_min: float,
+                         single_support_max: float) -> range:  # fmt: skip
+        """Touchdown samples F_j may be moved to at the tick of sample k: after k, with its single
+        support lasting between ``single_support_min`` and ``single_support_max`` [s]."""
+        liftoff = self.liftoff(j)
+        return range(
+            max(k + 1, liftoff + round(single_support_min / self.T)),
+            liftoff + round(single_support_max / self.T) + 1,
+        )
+
+    def reaction_samples(self, min_reaction_time: float) -> int:
+        """Samples after the detecting tick before which no touchdown is moved to."""
+        return int(math.ceil(min_reaction_time / self.T - 1e-9))
+
+    def horizon_fits(self, k: int, c: int, horizon: int, m: int) -> bool:
+        """Whether samples k+1 … k+horizon refer to at most m footsteps after F_c."""
+        future = {j for i in range(1, horizon + 1) for j in self.support(k + i).footsteps if j > c}
+        return len(future) <= m
 
     def step_of_time(self, t: float) -> int:
         """Index of the last footstep that has landed at time t [s]."""

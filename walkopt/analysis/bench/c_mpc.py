@@ -160,9 +160,21 @@ def run_c_bench(
             _write_inputs(rec, ticks, qps)
             progs = {"ours": [str(ours), str(ticks), str(repeats), str(tmp / "o_ours")],
                      "daqp": [str(daqp), str(qps), str(repeats), str(tmp / "o_daqp")]}  # fmt: skip
+            references = {"ours": rec.solutions, "daqp": rec.solutions}
+            if N == 15:  # the C MPC with gait.step_timing = adaptive, on its own closed loops
+                progress("  C MPC with adaptive step timing, N = 15: recording, generating ...")
+                pt = replace(p, gait=replace(p.gait, step_timing="adaptive"))
+                rec_t = record_ticks(pt)
+                generate(tmp / "gen_timing", pt)
+                exe = _bench_lmpc(tmp / "gen_timing", tmp / "bench_timing", flags)
+                ticks_t, qps_t = tmp / "ticks_timing.bin", tmp / "qps_timing.bin"
+                _write_inputs(rec_t, ticks_t, qps_t)
+                progs["timing"] = [str(exe), str(ticks_t), str(repeats), str(tmp / "o_timing")]
+                references["timing"] = rec_t.solutions
             if N in by_horizon:
                 exe = _bench_lmpc(by_horizon[N], tmp / f"bench_baseline{N}", flags)
                 progs["baseline"] = [str(exe), str(ticks), str(repeats), str(tmp / "o_base")]
+                references["baseline"] = rec.solutions
             per_round = []
             for r in range(rounds):
                 order = list(progs) if r % 2 == 0 else list(progs)[::-1]
@@ -171,7 +183,6 @@ def run_c_bench(
                 progress(f"  C MPC, N = {N}: round {r + 1}/{rounds}")
             nv = len(rec.solutions[0])
             dtype = np.dtype([("s", np.int32), ("u", np.float64, (nv,))])
-            reference = np.array(rec.solutions)
             out = {"ticks": len(rec.ticks)}
             for name in progs:
                 res = np.frombuffer(
@@ -181,6 +192,7 @@ def run_c_bench(
                     if key in per_round[0][name]:
                         out[f"{name}_{key}"] = float(np.median([x[name][key] for x in per_round]))
                 out[f"{name}_failures"] = int((res["s"] != 0).sum())
+                reference = np.array(references[name])
                 out[f"{name}_max_diff_to_qpoases"] = float(np.abs(res["u"] - reference).max())
                 if name != "ours":
                     for key in ("median_us", "p99_us"):
@@ -213,6 +225,12 @@ def c_table(c: dict, peers: dict | None = None) -> str:
                      f"{r['daqp_median_us']:.2f} / {r['daqp_p99_us']:.2f} | {r['daqp_over_ours_median']:.2f} | "
                      f"{r['daqp_over_ours_p99']:.2f} | {r['ours_failures']}, {r['ours_max_diff_to_qpoases']:.1e} | "
                      f"{r['daqp_max_diff_to_qpoases']:.1e} |")  # fmt: skip
+    for N, r in c["horizons"].items():
+        if "timing_median_us" in r:
+            lines += ["", f"adaptive step timing (`gait.step_timing = adaptive`), N = {N}, the same scenarios in its own closed loop "
+                      f"(the ticks after a push solve every touchdown candidate): {r['timing_median_us']:.2f} / "
+                      f"{r['timing_p99_us']:.2f} / {r['timing_max_us']:.2f} µs median / p99 / max, "
+                      f"{r['timing_failures']} failures, max diff to the Python MPC (qpOASES) {r['timing_max_diff_to_qpoases']:.1e}"]  # fmt: skip
     base = [(N, r) for N, r in c["horizons"].items() if "baseline_median_us" in r]
     for N, r in base:
         lines += ["", f"baseline at N = {N}: {r['baseline_median_us']:.2f} / {r['baseline_p99_us']:.2f} us, "

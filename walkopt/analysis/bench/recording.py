@@ -46,7 +46,7 @@ def record_ticks(params: Params) -> Recording:
         r = simulate(params, push, mpc=mpc, qp_log=qps, plan_log=plans)
         times += r.solve_times.tolist()
         for k in range(r.ticks):
-            c = mpc.timing.known(k)
+            c = r.timing.known(k)  # the run's timing (a tick may have moved a touchdown)
             landed = np.column_stack([r.footsteps[: c + 1], r.theta[: c + 1]])
             swing = r.fine_swing[min(k * n_sub, len(r.fine_swing) - 1)]
             ticks.append((k, r.states[k][:, 0], r.states[k][:, 1], swing, landed))
