@@ -184,6 +184,8 @@ def run_c_bench(
             nv = len(rec.solutions[0])
             dtype = np.dtype([("s", np.int32), ("u", np.float64, (nv,))])
             out = {"ticks": len(rec.ticks)}
+            if "timing" in progs:
+                out["timing_ticks"] = len(rec_t.ticks)
             for name in progs:
                 res = np.frombuffer(
                     (tmp / f"o_{'base' if name == 'baseline' else name}").read_bytes(), dtype
@@ -227,7 +229,7 @@ def c_table(c: dict, peers: dict | None = None) -> str:
                      f"{r['daqp_max_diff_to_qpoases']:.1e} |")  # fmt: skip
     for N, r in c["horizons"].items():
         if "timing_median_us" in r:
-            lines += ["", f"adaptive step timing (`gait.step_timing = adaptive`), N = {N}, the same scenarios in its own closed loop "
+            lines += ["", f"adaptive step timing (`gait.step_timing = adaptive`), N = {N}, the same scenarios in its own closed loop ({r['timing_ticks']} ticks) "
                       f"(the ticks after a push solve every touchdown candidate): {r['timing_median_us']:.2f} / "
                       f"{r['timing_p99_us']:.2f} / {r['timing_max_us']:.2f} µs median / p99 / max, "
                       f"{r['timing_failures']} failures, max diff to the Python MPC (qpOASES) {r['timing_max_diff_to_qpoases']:.1e}"]  # fmt: skip
