@@ -69,7 +69,8 @@ def test_cmake_build(generated, tmp_path):
     assert r.returncode == 0 and "footstep,x_m" in r.stdout
 
 
-def test_sanitizers_find_nothing(generated, tmp_path):
+def _run_main_under_sanitizers(generated, tmp_path, *args: str) -> str:
+    """main.c of ``generated`` built with ASan + UBSan and run (with ``args``); its stdout."""
     exe = tmp_path / "walkopt_asan"
     flags = [*STRICT.split(), "-O1", "-g", "-fsanitize=address,undefined", "-fno-omit-frame-pointer",
              "-fno-sanitize-recover=all"]  # fmt: skip
@@ -81,9 +82,14 @@ def test_sanitizers_find_nothing(generated, tmp_path):
         ASAN_OPTIONS="detect_leaks=1:abort_on_error=1",
         UBSAN_OPTIONS="print_stacktrace=1",
     )
-    r = subprocess.run([str(exe)], capture_output=True, text=True, timeout=600, env=env)
+    r = subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=600, env=env)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "runtime error" not in r.stderr and "AddressSanitizer" not in r.stderr
+    return r.stdout
+
+
+def test_sanitizers_find_nothing(generated, tmp_path):
+    _run_main_under_sanitizers(generated, tmp_path)
 
 
 def test_sanitizers_with_adaptive_timing_and_a_push(tmp_path):
@@ -95,16 +101,8 @@ def test_sanitizers_with_adaptive_timing_and_a_push(tmp_path):
                         "--set", "gait.step_timing=adaptive"],
                        capture_output=True, text=True, timeout=600)  # fmt: skip
     assert r.returncode == 0, r.stderr
-    exe = tmp_path / "walkopt_asan"
-    flags = [*STRICT.split(), "-O1", "-g", "-fsanitize=address,undefined", "-fno-omit-frame-pointer",
-             "-fno-sanitize-recover=all"]  # fmt: skip
-    srcs = [str(out / f) for f in ("main.c", "walkopt_lmpc.c", "walkopt_qp_data.c", "wqp.c")]
-    r = subprocess.run(["cc", *flags, "-o", str(exe), *srcs, "-lm"], capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    r = subprocess.run([str(exe), "15", "0", "0.15"], capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr[-2000:]
-    assert "runtime error" not in r.stderr and "AddressSanitizer" not in r.stderr
-    ticks, steps = _csv(r.stdout)
+    stdout = _run_main_under_sanitizers(out, tmp_path, "15", "0", "0.15")
+    ticks, steps = _csv(stdout)
     p = Params().with_overrides({"gait.step_timing": "adaptive"})
     py = simulate(p, Push(1.5, np.array([0.0, 0.15])))
     assert py.timing.delays == (0, -3) and py.diverged is None
