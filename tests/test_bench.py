@@ -21,4 +21,6 @@ def test_bench_cli(tmp_path):
     c = b["c"]["horizons"]["15"]
     assert c["ours_failures"] == 0 and c["ours_max_diff_to_qpoases"] < 1e-8
     assert c["daqp_max_diff_to_qpoases"] < 1e-6 and c["ours_median_us"] > 0 < c["daqp_median_us"]
+    assert 0 < c["ours_solve_median_us"] < c["ours_median_us"]  # the solve alone, without assembly
+    assert c["timing_failures"] == 0 and c["timing_max_diff_to_qpoases"] < 1e-8  # adaptive timing
     assert set(b["peers"]) == {"quadprog (python call)"}
