@@ -19,6 +19,7 @@ from walkopt.formulation.constraints import constraint_set
 from walkopt.gait.schedule import FeetState
 from walkopt.model.dynamics import CoMState
 from walkopt.simulation.closed_loop import simulate
+from walkopt.simulation.push import Push
 from walkopt.simulation.scenarios import (
     SCENARIOS,
     get_scenario,
@@ -68,7 +69,8 @@ def test_cmake_build(generated, tmp_path):
     assert r.returncode == 0 and "footstep,x_m" in r.stdout
 
 
-def test_sanitizers_find_nothing(generated, tmp_path):
+def _run_main_under_sanitizers(generated, tmp_path, *args: str) -> str:
+    """main.c of ``generated`` built with ASan + UBSan and run (with ``args``); its stdout."""
     exe = tmp_path / "walkopt_asan"
     flags = [*STRICT.split(), "-O1", "-g", "-fsanitize=address,undefined", "-fno-omit-frame-pointer",
              "-fno-sanitize-recover=all"]  # fmt: skip
@@ -80,9 +82,55 @@ def test_sanitizers_find_nothing(generated, tmp_path):
         ASAN_OPTIONS="detect_leaks=1:abort_on_error=1",
         UBSAN_OPTIONS="print_stacktrace=1",
     )
-    r = subprocess.run([str(exe)], capture_output=True, text=True, timeout=600, env=env)
+    r = subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=600, env=env)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "runtime error" not in r.stderr and "AddressSanitizer" not in r.stderr
+    return r.stdout
+
+
+def test_sanitizers_find_nothing(generated, tmp_path):
+    _run_main_under_sanitizers(generated, tmp_path)
+
+
+def test_sanitizers_with_adaptive_timing_and_a_push(tmp_path):
+    """The C closed loop of main.c with gait.step_timing = adaptive and a push (CLI arguments) that
+    brings the next touchdown 3 samples forward: clean under ASan and UBSan, and the footsteps and
+    CoM equal to the Python closed loop's (whose plant main.c's is)."""
+    out = tmp_path / "gen"
+    r = subprocess.run([sys.executable, "-m", "walkopt", "codegen", "--out", str(out),
+                        "--set", "gait.step_timing=adaptive"],
+                       capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    stdout = _run_main_under_sanitizers(out, tmp_path, "15", "0", "0.15")
+    ticks, steps = _csv(stdout)
+    p = Params().with_overrides({"gait.step_timing": "adaptive"})
+    py = simulate(p, Push(1.5, np.array([0.0, 0.15])))
+    assert py.timing.delays == (0, -3) and py.diverged is None
+    assert len(ticks) == py.ticks and np.all(ticks[:, -1] == 0)
+    np.testing.assert_allclose(ticks[:, 1:3], py.states[:-1, 0, :], atol=1e-8)
+    np.testing.assert_allclose(steps[:, 1:3], py.footsteps, atol=1e-8)
+
+
+@pytest.mark.parametrize(
+    "scenario,dv,delays",
+    [
+        ("lateral-push", 0.25, (0, -2)),  # toward the swing side: the next touchdown earlier
+        ("lateral-push", -0.2, (0, 3)),  # toward the stance side: held back
+        ("diagonal-push", 0.3, (0, -2)),
+    ],
+)
+def test_c_closed_loop_with_adaptive_timing_equals_python(scenario, dv, delays):
+    """Step timing adaptation in the C (candidate layouts as tables, each solved by wqp, the lowest
+    full cost kept): the same touchdowns as the Python MPC, the closed loops equal to 1e-8."""
+    p = load_scenario_params(scenario, overrides=["gait.step_timing=adaptive"])
+    push = scenario_push(get_scenario(scenario), p)
+    push = Push(push.time, push.dv / np.linalg.norm(push.dv) * dv)
+    a, b = simulate(p, push), simulate(p.with_overrides({"solver.backend": "c"}), push)
+    assert a.timing.delays == b.timing.delays == delays
+    assert a.diverged is None and b.diverged is None and b.failure is None
+    np.testing.assert_array_equal(a.touchdown_times, b.touchdown_times)
+    assert np.abs(a.jerks - b.jerks).max() < 1e-8
+    assert np.abs(a.footsteps - b.footsteps).max() < 1e-8
 
 
 HEXAGON = (
@@ -118,6 +166,21 @@ def test_c_closed_loop_with_equality_and_inequality_user_rows():
     assert a.failure is None and b.failure is None and a.ticks == b.ticks
     assert np.abs(a.jerks - b.jerks).max() < 1e-8
     assert np.abs(a.footsteps - b.footsteps).max() < 1e-8
+
+
+@pytest.mark.parametrize("scenario", ["lateral-push", "turn-push"])
+def test_c_tick_parameters_are_the_python_ones(scenario):
+    """One source: on every tick of a closed loop (pushed, rotated soles, both double supports)
+    the C's parameter vector equals the Python schedule's, entry for entry."""
+    p = load_scenario_params(scenario)
+    r = simulate(p, scenario_push(get_scenario(scenario), p))
+    mpc = CMPC(p)
+    for k in range(r.ticks):
+        c = mpc.timing.known(k)
+        feet = FeetState(r.footsteps[: c + 1], r.theta[: c + 1], r.fine_swing[k * 20])
+        state = CoMState(r.states[k][:, 0], r.states[k][:, 1])
+        python = mpc.formulation.pack(mpc.schedule.parameters(k, state, feet))
+        np.testing.assert_array_equal(mpc.parameter_vector(k, state, feet), python)
 
 
 @functools.cache

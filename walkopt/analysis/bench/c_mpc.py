@@ -7,7 +7,9 @@ MPC (:func:`~walkopt.analysis.bench.recording.record_ticks`); then, in each of `
 ``repeats`` replays:
 
 - ``bench_lmpc`` (``codegen/harness/bench_lmpc.c``): ``walkopt_lmpc_step`` per tick, QP data
-  assembly + solve, warm start and workspace carried from tick to tick as in a control loop;
+  assembly + solve, warm start and workspace carried from tick to tick as in a control loop; and
+  per tick the assembly alone, so that "solve only" (the step's best less the assembly's best) is
+  set beside DAQP's solve;
 - ``bench_daqp`` (``codegen/harness/bench_daqp.c``): DAQP from its C API at its best documented
   mode: workspace set up once (H factorised once), per tick f, A and the bounds updated and solved
   from the previous working set shifted one sample: solve only, the QP data given;
@@ -77,8 +79,7 @@ def _write_inputs(rec: Recording, ticks: Path, qps: Path) -> None:
     header = [A0.shape[1], A0.shape[0], len(rec.qps), f.rows["cop"].stop, f.sole.n_rows]
     parts = [np.array(header, dtype=np.int32).tobytes(), np.array(rec.qps[0]["H"]).tobytes()]
     for (k, *_), q in zip(rec.ticks, rec.qps, strict=True):
-        row = [[float(k)], np.ravel(q["g"]), np.array(q["A"]).ravel(), np.ravel(q["lba"]),
-               np.ravel(q["uba"])]  # fmt: skip
+        row = [[float(k)], *(np.array(q[n]).ravel() for n in ("g", "A", "lba", "uba"))]
         parts.append(np.concatenate(row).astype(float).tobytes())
     qps.write_bytes(b"".join(parts))
 
@@ -159,9 +160,21 @@ def run_c_bench(
             _write_inputs(rec, ticks, qps)
             progs = {"ours": [str(ours), str(ticks), str(repeats), str(tmp / "o_ours")],
                      "daqp": [str(daqp), str(qps), str(repeats), str(tmp / "o_daqp")]}  # fmt: skip
+            references = {"ours": rec.solutions, "daqp": rec.solutions}
+            if N == 15:  # the C MPC with gait.step_timing = adaptive, on its own closed loops
+                progress("  C MPC with adaptive step timing, N = 15: recording, generating ...")
+                pt = replace(p, gait=replace(p.gait, step_timing="adaptive"))
+                rec_t = record_ticks(pt)
+                generate(tmp / "gen_timing", pt)
+                exe = _bench_lmpc(tmp / "gen_timing", tmp / "bench_timing", flags)
+                ticks_t, qps_t = tmp / "ticks_timing.bin", tmp / "qps_timing.bin"
+                _write_inputs(rec_t, ticks_t, qps_t)
+                progs["timing"] = [str(exe), str(ticks_t), str(repeats), str(tmp / "o_timing")]
+                references["timing"] = rec_t.solutions
             if N in by_horizon:
                 exe = _bench_lmpc(by_horizon[N], tmp / f"bench_baseline{N}", flags)
                 progs["baseline"] = [str(exe), str(ticks), str(repeats), str(tmp / "o_base")]
+                references["baseline"] = rec.solutions
             per_round = []
             for r in range(rounds):
                 order = list(progs) if r % 2 == 0 else list(progs)[::-1]
@@ -170,15 +183,18 @@ def run_c_bench(
                 progress(f"  C MPC, N = {N}: round {r + 1}/{rounds}")
             nv = len(rec.solutions[0])
             dtype = np.dtype([("s", np.int32), ("u", np.float64, (nv,))])
-            reference = np.array(rec.solutions)
             out = {"ticks": len(rec.ticks)}
+            if "timing" in progs:
+                out["timing_ticks"] = len(rec_t.ticks)
             for name in progs:
                 res = np.frombuffer(
                     (tmp / f"o_{'base' if name == 'baseline' else name}").read_bytes(), dtype
                 )
-                for key in ("median_us", "p99_us", "max_us"):
-                    out[f"{name}_{key}"] = float(np.median([x[name][key] for x in per_round]))
+                for key in ("median_us", "p99_us", "max_us", "solve_median_us", "solve_p99_us"):
+                    if key in per_round[0][name]:
+                        out[f"{name}_{key}"] = float(np.median([x[name][key] for x in per_round]))
                 out[f"{name}_failures"] = int((res["s"] != 0).sum())
+                reference = np.array(references[name])
                 out[f"{name}_max_diff_to_qpoases"] = float(np.abs(res["u"] - reference).max())
                 if name != "ours":
                     for key in ("median_us", "p99_us"):
@@ -199,13 +215,24 @@ def c_table(c: dict, peers: dict | None = None) -> str:
     """Markdown: per horizon ours and DAQP (median / p99 µs, ratios, exactness); then each Python
     peer's time as a ratio of ours at N = 15."""
     lines = [f"{c['flags']}; {c['rounds']} rounds, best of {c['repeats']} replays per tick, core {c['core']}", "",
-             "| N | ticks | ours: walkopt_lmpc_step, assembly + solve, median / p99 [µs] | DAQP warm, solve only, median / p99 [µs] | DAQP / ours, median | DAQP / ours, p99 | ours: failures, max diff to qpOASES | DAQP: max diff |",
-             "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+             "| N | ticks | ours: walkopt_lmpc_step, assembly + solve, median / p99 [µs] | ours: solve only, median / p99 [µs] | DAQP warm, solve only, median / p99 [µs] | DAQP / ours, median | DAQP / ours, p99 | ours: failures, max diff to qpOASES | DAQP: max diff |",
+             "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for N, r in c["horizons"].items():
-        lines.append(f"| {N} | {r['ticks']} | {r['ours_median_us']:.2f} / {r['ours_p99_us']:.2f} | "
+        solve = (
+            f"{r['ours_solve_median_us']:.2f} / {r['ours_solve_p99_us']:.2f}"
+            if "ours_solve_median_us" in r
+            else "—"
+        )
+        lines.append(f"| {N} | {r['ticks']} | {r['ours_median_us']:.2f} / {r['ours_p99_us']:.2f} | {solve} | "
                      f"{r['daqp_median_us']:.2f} / {r['daqp_p99_us']:.2f} | {r['daqp_over_ours_median']:.2f} | "
                      f"{r['daqp_over_ours_p99']:.2f} | {r['ours_failures']}, {r['ours_max_diff_to_qpoases']:.1e} | "
                      f"{r['daqp_max_diff_to_qpoases']:.1e} |")  # fmt: skip
+    for N, r in c["horizons"].items():
+        if "timing_median_us" in r:
+            lines += ["", f"adaptive step timing (`gait.step_timing = adaptive`), N = {N}, the same scenarios in its own closed loop ({r['timing_ticks']} ticks) "
+                      f"(the ticks after a push solve every touchdown candidate): {r['timing_median_us']:.2f} / "
+                      f"{r['timing_p99_us']:.2f} / {r['timing_max_us']:.2f} µs median / p99 / max, "
+                      f"{r['timing_failures']} failures, max diff to the Python MPC (qpOASES) {r['timing_max_diff_to_qpoases']:.1e}"]  # fmt: skip
     base = [(N, r) for N, r in c["horizons"].items() if "baseline_median_us" in r]
     for N, r in base:
         lines += ["", f"baseline at N = {N}: {r['baseline_median_us']:.2f} / {r['baseline_p99_us']:.2f} us, "
