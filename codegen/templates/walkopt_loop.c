@@ -123,7 +123,7 @@ static double sole_distance(const walkopt_loop_config *cfg, walkopt_loop_state *
 
 static int check_config(const walkopt_loop_config *cfg, const walkopt_loop_record *rec) {
     if (cfg == NULL || cfg->reference == NULL) return 0;
-    if (cfg->n_reference < 2 || cfg->n_reference > WALKOPT_MAX_REFERENCE) return 0;
+    if (cfg->n_reference != WALKOPT_N_REFERENCE) return 0; /* the generated layouts' count */
     if (!finite_n(cfg->com_x, 3) || !finite_n(cfg->com_y, 3) || !finite_n(&cfg->feet[0][0], 6) ||
         !finite_n(cfg->swing, 2) || !finite_n(cfg->reference, 3 * cfg->n_reference))
         return 0;
@@ -242,6 +242,7 @@ static int tick(const walkopt_loop_config *cfg, walkopt_loop_state *st, walkopt_
     }
     target[0] = out.footsteps[0][0];
     target[1] = out.footsteps[0][1];
+    /* the reference's yaw of F_{c+1} (past its end, steps in place: the last two repeat) */
     j = c + 1 < cfg->n_reference ? c + 1 : cfg->n_reference - 2 + (c + 1 - cfg->n_reference) % 2;
     target_theta = cfg->reference[3 * j + 2];
     if (rec != NULL) {

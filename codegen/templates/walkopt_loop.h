@@ -45,7 +45,7 @@ typedef struct {
     double feet[2][3];          /* F_0, F_1 on the ground at the start (x, y, yaw) [m, rad] */
     double swing[2];            /* where the foot that lands next starts [m] */
     const double *reference;    /* n_reference x 3 (x, y, yaw): the reference footsteps */
-    int n_reference;            /* 2 ... WALKOPT_MAX_REFERENCE */
+    int n_reference;            /* WALKOPT_N_REFERENCE (the generated count) */
     int n_sub;                  /* fine instants per T, 1 ... WALKOPT_LOOP_MAX_SUB */
     double fall_distance;       /* CoM this far [m] from every support foot: the run stops */
     int push_sample;            /* k of the push's fine instant k T + i T / n_sub; -1: no push */
