@@ -1,8 +1,9 @@
 """Many independent points (:mod:`walkopt.analysis.points`), run in parallel and resumable.
 
 Points run in this process (``workers=1``), on the local cores (``concurrent.futures``
-processes, the default), or on a Dask cluster (``scheduler="tcp://host:8786"``; the ``cluster``
-extra installs ``dask[distributed]``). The results are the same bit for bit whichever runs them
+processes, the default; the viability bounds of one push time and kind go to one worker
+together, which then builds their long-horizon formulation once), or on a Dask cluster
+(``scheduler="tcp://host:8786"``; the ``cluster`` extra installs ``dask[distributed]``). The results are the same bit for bit whichever runs them
 (tested).
 
 Resumable results (docs/guarantees.md): a results file is JSON lines, a header (the base
@@ -31,7 +32,14 @@ import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
-from walkopt.analysis.points import Point, check_point, code_version, evaluate, point_key
+from walkopt.analysis.points import (
+    BOUNDS,
+    Point,
+    check_point,
+    code_version,
+    evaluate,
+    point_key,
+)
 from walkopt.config import Params
 from walkopt.exceptions import ConfigError
 from walkopt.simulation.progress import progress_bar
@@ -259,6 +267,29 @@ def _watchdog(parent: int, ppid: int) -> None:
     os._exit(1)
 
 
+def tasks(todo: list[tuple[str, Point]]) -> list[list[tuple[str, Point]]]:
+    """The pool's tasks: the viability bounds of one kind, push time and overrides together (their
+    long-horizon formulation, the costly part, built once in one worker instead of in every worker),
+    every other point alone; in the order of their first point."""
+    groups: dict[tuple, list[tuple[str, Point]]] = {}
+    out = []
+    for key, p in todo:
+        if p.kind not in BOUNDS:
+            out.append([(key, p)])
+            continue
+        group = groups.get((p.kind, p.push_time, p.overrides))
+        if group is None:
+            group = groups[(p.kind, p.push_time, p.overrides)] = []
+            out.append(group)
+        group.append((key, p))
+    return out
+
+
+def evaluate_many(points: list[Point], base: dict) -> list[dict]:
+    """:func:`~walkopt.analysis.points.evaluate` of each point, in one worker."""
+    return [evaluate(p, base) for p in points]
+
+
 def _run_pool(
     todo: list[tuple[str, Point]], base: dict, workers: int, record: Callable[[str, dict], None]
 ) -> None:
@@ -276,9 +307,11 @@ def _run_pool(
         signal.signal(signal.SIGTERM, stop)
     finished = False
     try:
-        futures = {pool.submit(evaluate, p, base): key for key, p in todo}
+        futures = {pool.submit(evaluate_many, [p for _, p in task], base): task
+                   for task in tasks(todo)}  # fmt: skip
         for fut in cf.as_completed(futures):
-            record(futures[fut], fut.result())
+            for (key, _), row in zip(futures[fut], fut.result(), strict=True):
+                record(key, row)
         finished = True
     finally:
         if not finished:  # interrupted or failed: no worker goes on computing
