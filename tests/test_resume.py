@@ -171,3 +171,16 @@ def test_sweep_with_another_base_parameter_is_refused_in_one_line(tmp_path):
     assert other.returncode == 2 and other.stderr.count("\n") == 1, other.stderr
     assert "gait.step_length = 0.1 there, 0.12 now" in other.stderr
     assert "Traceback" not in other.stderr
+
+
+def test_pool_tasks_group_the_bounds_of_one_push_time_and_kind():
+    points = [Point(k, a, t) for t in (1.65, 1.75) for k in ("adaptive", "bound-fixed")
+              for a in (0.0, 90.0)]  # fmt: skip
+    todo = [(str(i), p) for i, p in enumerate(points)]
+    tasks = parallel.tasks(todo)
+    assert [[p.kind for _, p in task] for task in tasks] == [
+        ["adaptive"], ["adaptive"], ["bound-fixed", "bound-fixed"],
+        ["adaptive"], ["adaptive"], ["bound-fixed", "bound-fixed"],
+    ]  # fmt: skip
+    assert sorted(k for task in tasks for k, _ in task) == sorted(k for k, _ in todo)
+    assert {p.push_time for _, p in tasks[2]} == {1.65}
