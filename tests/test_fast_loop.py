@@ -169,6 +169,11 @@ def test_bad_input_is_a_status_code_and_one_line():
     assert "status 3, bad input" in message
     with pytest.raises(ConfigError, match="push.time"):
         fast.simulate(Push(1e9, np.zeros(2)))
+    timed = with_c(replace(params, gait=replace(params.gait, step_timing="adaptive")))
+    retiming = CMPC(timed).lib  # a C MPC that re-times touchdowns: its loop refuses to run
+    retiming.walkopt_loop_state_size.restype = ctypes.c_ulong
+    state = ctypes.create_string_buffer(retiming.walkopt_loop_state_size())
+    assert retiming.walkopt_loop_start(ctypes.byref(good), state, None) == 3
     assert fast.simulate().ticks == fast.ticks  # usable after the refusals
 
 

@@ -122,6 +122,11 @@ static double sole_distance(const walkopt_loop_config *cfg, walkopt_loop_state *
 }
 
 static int check_config(const walkopt_loop_config *cfg, const walkopt_loop_record *rec) {
+#if defined(WALKOPT_ADAPTIVE_TIMING) && WALKOPT_ADAPTIVE_TIMING
+    /* this loop follows the tables' fixed timing; a C MPC that re-times touchdowns needs a plant
+     * that follows out->touchdown (the Python loop does) */
+    return 0;
+#endif
     if (cfg == NULL || cfg->reference == NULL) return 0;
     if (cfg->n_reference != WALKOPT_N_REFERENCE) return 0; /* the generated layouts' count */
     if (!finite_n(cfg->com_x, 3) || !finite_n(cfg->com_y, 3) || !finite_n(&cfg->feet[0][0], 6) ||

@@ -19,7 +19,8 @@
  *
  * The state holds no pointers: a copy (struct assignment, memcpy) resumes independently of the
  * original, e.g. every push size of a bisection from the run stopped just before the push.
- * Only the fixed gait timing of walkopt_tables.h is supported (no re-timed touchdowns).
+ * Only the fixed gait timing of walkopt_tables.h is supported: with WALKOPT_ADAPTIVE_TIMING (a C MPC
+ * that re-times touchdowns) every entry point returns WALKOPT_BAD_INPUT.
  */
 #ifndef WALKOPT_LOOP_H
 #define WALKOPT_LOOP_H
