@@ -3,8 +3,8 @@
 Points run in this process (``workers=1``), on the local cores (``concurrent.futures``
 processes, the default; the viability bounds of one push time and kind go to one worker
 together, which then builds their long-horizon formulation once), or on a Dask cluster
-(``scheduler="tcp://host:8786"``; the ``cluster`` extra installs ``dask[distributed]``). The results are the same bit for bit whichever runs them
-(tested).
+(``scheduler="tcp://host:8786"``; the ``cluster`` extra installs ``dask[distributed]``). The
+results are the same bit for bit whichever runs them (tested).
 
 Resumable results (docs/guarantees.md): a results file is JSON lines, a header (the base
 parameters and the code version) then one row per finished point, filed under its

@@ -51,7 +51,7 @@ def fast_loop_unsupported(params: Params) -> str | None:
     if f.relaxed_weight > 0:
         return "footsteps.relaxed_weight > 0 (a second Hessian after a push: Python MPC only)"
     if g.step_timing != "fixed":
-        return f"gait.step_timing = {g.step_timing} (re-timed touchdowns: Python MPC only)"
+        return f"gait.step_timing = {g.step_timing} (the C plant keeps the fixed touchdowns)"
     if shutil.which("cc") is None or shutil.which("make") is None:
         return "no C compiler (cc and make) on this machine"
     return None
@@ -143,7 +143,8 @@ class FastLoop:
 
     def _structs(self, nf: int, V: int) -> None:
         """The ctypes mirrors of walkopt_loop.h's structs (the state's leading fields only)."""
-        d, i, dp, ip = ctypes.c_double, ctypes.c_int, ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int)  # fmt: skip
+        d, i = ctypes.c_double, ctypes.c_int
+        dp, ip = ctypes.POINTER(d), ctypes.POINTER(i)
 
         class Config(ctypes.Structure):
             _fields_ = [("com_x", d * 3), ("com_y", d * 3), ("feet", (d * 3) * 2),
@@ -163,7 +164,8 @@ class FastLoop:
                         ("n_fine", i), ("failure_sample", i), ("failure_status", i),
                         ("failure_fallback", i), ("diverged_sample", i), ("event", i),
                         ("event_time", d), ("event_value", d), ("x", d * 6),
-                        ("feet", (d * 3) * nf), ("touchdown_time", d * nf), ("swing", d * 2)]  # fmt: skip
+                        ("feet", (d * 3) * nf), ("touchdown_time", d * nf),
+                        ("swing", d * 2)]  # fmt: skip
 
         self._Config, self._Record, self._State = Config, Record, State
         self.lib.walkopt_loop_state_size.restype = ctypes.c_ulong

@@ -113,8 +113,8 @@ def run_loop_bench(
             for n in LOOP_NAMES:
                 if count[n] and total[n] < best[n]:
                     best[n], ticks[n] = total[n], count[n]
-            progress(f"  round {r + 1}/{repeats}: " + ", ".join(
-                f"{n} {count[n] / total[n]:,.0f} ticks/s" for n in LOOP_NAMES if count[n]))  # fmt: skip
+            rates = [f"{n} {count[n] / total[n]:,.0f} ticks/s" for n in LOOP_NAMES if count[n]]
+            progress(f"  round {r + 1}/{repeats}: " + ", ".join(rates))
     return {
         "scenarios": list(scenarios),
         "core": core,
@@ -178,7 +178,8 @@ def run_bisection_bench(
                 found.append(lo)
             seconds = time.perf_counter() - start
             values[how] = found
-            out[how] = {"seconds": seconds, "runs": runs, "ms_per_bisection": 1e3 * seconds / len(points),
+            out[how] = {"seconds": seconds, "runs": runs,
+                        "ms_per_bisection": 1e3 * seconds / len(points),
                         "ms_per_run": 1e3 * seconds / runs}  # fmt: skip
             progress(f"  {how}: {1e3 * seconds / len(points):.2f} ms per bisection")
     same = all(values[h] == values[BISECTIONS[0]] for h in BISECTIONS)
@@ -247,5 +248,6 @@ def map_bench_table(result: dict) -> str:
     ]
     for k, r in result["kinds"].items():
         per = f"{1e3 * r['seconds_per_run']:.2f}" if r["seconds_per_run"] else "-"
-        lines.append(f"| {k} | {r['points']} | {r['seconds']:.1f} | {r['runs'] or '-'} | {per} | {r['loop']} |")  # fmt: skip
+        cells = [k, str(r["points"]), f"{r['seconds']:.1f}", str(r["runs"] or "-"), per, r["loop"]]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
