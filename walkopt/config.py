@@ -24,6 +24,8 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 SOLVERS = ("qpoases", "osqp", "daqp", "highs", "proxqp")
+# The generated nonlinear C MPC's largest QP count per tick (WALKOPT_NMPC_MAX_ITER in walkopt_nmpc.h).
+C_MAX_ITER = 1000
 
 
 def _positive(section: str, name: str, value: float) -> None:
@@ -309,14 +311,19 @@ class NonlinearParams:
             ``ipopt`` (the reference: each tick's NLP solved to convergence).
         max_iter: iteration limit of either solver per tick.
         tolerance: primal and dual tolerance.
+        c_mode: with ``solver.backend = "c"``, how the generated C SQP runs: ``converged`` (to
+            ``tolerance``, line search, at most ``max_iter`` QPs) or ``rti`` (real-time
+            iteration: one QP per tick from the shifted previous solution).
     """
 
     solver: str = "sqp"
     max_iter: int = 50
     tolerance: float = 1e-9
+    c_mode: str = "converged"
 
     def __post_init__(self) -> None:
         _choice("nonlinear", "solver", self.solver, ("sqp", "ipopt"))
+        _choice("nonlinear", "c_mode", self.c_mode, ("converged", "rti"))
         if not isinstance(self.max_iter, int) or self.max_iter < 1:
             raise ConfigError("nonlinear.max_iter", self.max_iter, "an integer >= 1")
         _positive("nonlinear", "tolerance", self.tolerance)
@@ -373,16 +380,39 @@ class Params:
                 "adaptive",
                 "fixed with footsteps.mode = nonlinear (timing adaptation is in the linear MPC)",
             )
-        if self.solver.backend == "c":  # the generated C MPC: linear, adaptive, its own solver
+        nl = self.nonlinear
+        if nl.c_mode != "converged" and not (
+            self.solver.backend == "c" and self.footsteps.mode == "nonlinear"
+        ):
+            raise ConfigError(
+                "nonlinear.c_mode",
+                nl.c_mode,
+                "converged unless solver.backend = c and footsteps.mode = nonlinear",
+            )
+        if self.solver.backend == "c":  # the generated C MPC: adaptive or nonlinear, wqp
             if self.footsteps.relaxed_weight != 0:
                 raise ConfigError(
                     "footsteps.relaxed_weight",
                     self.footsteps.relaxed_weight,
                     "0 with solver.backend = c (the generated C MPC has no relaxed variant)",
                 )
-            if self.footsteps.mode != "adaptive":
+            if self.footsteps.mode not in ("adaptive", "nonlinear"):
                 raise ConfigError(
-                    "solver.backend", "c", f"footsteps.mode = adaptive (not {self.footsteps.mode})"
+                    "solver.backend",
+                    "c",
+                    f"footsteps.mode = adaptive | nonlinear (not {self.footsteps.mode})",
+                )
+            if self.footsteps.mode == "nonlinear" and nl.solver != "sqp":
+                raise ConfigError(
+                    "nonlinear.solver",
+                    nl.solver,
+                    "sqp with solver.backend = c (the generated C is an SQP around wqp)",
+                )
+            if self.footsteps.mode == "nonlinear" and nl.max_iter > C_MAX_ITER:
+                raise ConfigError(
+                    "nonlinear.max_iter",
+                    nl.max_iter,
+                    f"1 ... {C_MAX_ITER} with solver.backend = c (WALKOPT_NMPC_MAX_ITER)",
                 )
             if self.solver.name != SolverParams.name:
                 raise ConfigError(

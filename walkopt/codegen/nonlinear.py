@@ -50,7 +50,9 @@ def _array(name: str, values: np.ndarray, ctype: str = "double") -> str:
     flat = np.asarray(values).ravel()
     fmt = (lambda v: f"{v:.17g}") if ctype == "double" else (lambda v: str(int(v)))
     chunks = [", ".join(fmt(v) for v in flat[i : i + 6]) for i in range(0, len(flat), 6)]
-    return f"static const {ctype} {name}[{flat.size}] = {{\n    " + ",\n    ".join(chunks) + "\n};\n"
+    return (
+        f"static const {ctype} {name}[{flat.size}] = {{\n    " + ",\n    ".join(chunks) + "\n};\n"
+    )
 
 
 def generate_nonlinear(
@@ -77,7 +79,12 @@ def generate_nonlinear(
     # The linear directory: tables, walkopt_lmpc_parameters (the same parameter vector: the
     # parameters do not depend on whether θ is free) and wqp. User sets are the NLP's only (they
     # may be nonlinear): the linear MPC of this directory has the default constraints.
-    generate(out, params.with_overrides({"footsteps.mode": "adaptive", "solver.backend": "casadi"}))
+    linear = {
+        "footsteps.mode": "adaptive",
+        "solver.backend": "casadi",
+        "nonlinear.c_mode": "converged",
+    }
+    generate(out, params.with_overrides(linear))
     nlp = f.nlp
     w, p = nlp.w, nlp.p
     lo, up = nlp.bounds(p)
