@@ -23,4 +23,9 @@ def test_bench_cli(tmp_path):
     assert c["daqp_max_diff_to_qpoases"] < 1e-6 and c["ours_median_us"] > 0 < c["daqp_median_us"]
     assert 0 < c["ours_solve_median_us"] < c["ours_median_us"]  # the solve alone, without assembly
     assert c["timing_failures"] == 0 and c["timing_max_diff_to_qpoases"] < 1e-8  # adaptive timing
+    for mode in ("converged", "rti"):  # the nonlinear C: replayed ticks equal the closed loop's
+        r = b["c_nonlinear"][mode]
+        assert r["ticks"] == 333 and r["failures"] == 0 and r["max_diff_to_closed_loop"] == 0
+    assert b["c_nonlinear"]["rti"]["sqp_iterations_median"] == 1
+    assert not any(d["rti_fell"] for d in b["c_nonlinear"]["rti_vs_converged"].values())
     assert set(b["peers"]) == {"quadprog (python call)"}

@@ -3,7 +3,8 @@
 For each controller: fell or not, footstep position and orientation deviations from the reference,
 the CoP margin left (smallest distance of the true CoP to the true sole edge on the 5 ms grid), the
 push tolerance for push scenarios (same bisection as the core), and the solve time per tick
-(median, p99) for each solver: qpOASES for the linear MPC, SQP and ipopt for the nonlinear one.
+(median, p99) for each solver: qpOASES for the linear MPC, SQP and ipopt for the nonlinear one,
+and the generated nonlinear C MPC (``solver.backend = c``), converged and real-time iteration (RTI).
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ CONTROLLERS = {
     "linear": ("adaptive", None),
     "nonlinear-sqp": ("nonlinear", "sqp"),
     "nonlinear-ipopt": ("nonlinear", "ipopt"),
+    "nonlinear-c": ("nonlinear", "c"),
+    "nonlinear-c-rti": ("nonlinear", "c-rti"),
 }
 
 
@@ -33,6 +36,11 @@ def controller_params(params: Params, name: str) -> Params:
     """``params`` for one of :data:`CONTROLLERS`."""
     mode, solver = CONTROLLERS[name]
     p = kind_params(params, mode)
+    if solver in ("c", "c-rti"):  # the generated C: SQP around wqp, converged or RTI
+        mode = "rti" if solver == "c-rti" else "converged"
+        return p.with_overrides(
+            {"solver.backend": "c", "nonlinear.solver": "sqp", "nonlinear.c_mode": mode}
+        )
     if solver is not None:
         p = replace(p, nonlinear=replace(p.nonlinear, solver=solver))
     return p
@@ -75,7 +83,7 @@ def compare(
     push = scenario_push(sc, params)
     if tolerance and push is not None:
         direction = float(np.degrees(np.arctan2(push.dv[1], push.dv[0])))
-        for name in ("linear", "nonlinear-sqp"):
+        for name in ("linear", "nonlinear-sqp", "nonlinear-c-rti"):
             progress(f"[compare] push tolerance, {name}:")
             tol = push_tolerance(
                 controller_params(params, name), direction, push.time, progress=progress

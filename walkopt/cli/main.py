@@ -61,6 +61,11 @@ def _json(args: argparse.Namespace, data: dict) -> None:
 def cmd_simulate(args: argparse.Namespace) -> int:
     from walkopt.analysis.scenario_run import run_scenario, write_run
 
+    # --footsteps and --backend count as settings of their own, checked with the user's --set
+    # (e.g. nonlinear.c_mode = rti needs both), ahead of them.
+    first = [f"footsteps.mode={args.footsteps}"] if args.footsteps is not None else []
+    first += [f"solver.backend={args.backend}"] if args.backend is not None else []
+    args.set = [*first, *args.set]
     params = _params(args)
     if args.push_dv is not None and args.push_mass_ratio is not None:
         raise ConfigError("--push-dv/--push-mass-ratio", "both", "only one of them")
@@ -140,6 +145,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from walkopt.analysis.bench.c_mpc import c_table, plot_horizons, run_c_bench
+    from walkopt.analysis.bench.c_nonlinear import c_nonlinear_table, run_c_nonlinear_bench
     from walkopt.analysis.bench.nonlinear import nonlinear_table, run_nonlinear_bench
     from walkopt.analysis.bench.peers import run_python_peers
     from walkopt.analysis.bench.qp_backends import bench_table, run_bench
@@ -152,6 +158,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
     progress("nonlinear MPC, closed loop on the turning scenarios:")
     result["nonlinear"] = run_nonlinear_bench(progress)
     print(nonlinear_table(result["nonlinear"]))
+    progress("generated nonlinear C MPC (converged and RTI), closed loop on the turning scenarios:")
+    result["c_nonlinear"] = run_c_nonlinear_bench(
+        args.c_repeats, args.cflags, args.rounds, args.core, progress
+    )
+    print(c_nonlinear_table(result["c_nonlinear"], result["nonlinear"]))
     horizons = tuple(args.horizons)
     progress("generated C MPC against DAQP's C API (interleaved rounds, one core), quadprog:")
     result["peers"] = run_python_peers(recording)
@@ -274,8 +285,27 @@ def cmd_export_qps(args: argparse.Namespace) -> int:
 
 def cmd_codegen(args: argparse.Namespace) -> int:
     from walkopt.codegen.generator import generate
+    from walkopt.codegen.nonlinear import generate_nonlinear
 
-    out = generate(args.out, _params(args))
+    params = _params(args)
+    if args.mode == "nonlinear":
+        if params.footsteps.mode not in ("adaptive", "nonlinear"):
+            raise ConfigError(
+                "footsteps.mode",
+                params.footsteps.mode,
+                "adaptive | nonlinear with --mode nonlinear",
+            )
+        out = generate_nonlinear(args.out, params.with_overrides({"footsteps.mode": "nonlinear"}))
+        print(
+            f"wrote {out}: `make -C {out} run` builds and runs the nonlinear C closed loop "
+            "(θ free; C99 + libm)"
+        )
+        return 0
+    if params.footsteps.mode != "adaptive":
+        raise ConfigError(
+            "footsteps.mode", params.footsteps.mode, "adaptive with --mode linear (the default)"
+        )
+    out = generate(args.out, params)
     print(f"wrote {out}: `make -C {out} run` builds and runs the C closed loop (C99 + libm)")
     return 0
 
@@ -392,6 +422,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("codegen", help="generate the standalone C MPC (make / CMake, C99 + libm)")
     p.add_argument("--out", type=output_dir, required=True, help="folder to write")
+    p.add_argument(
+        "--mode",
+        choices=["linear", "nonlinear"],
+        default="linear",
+        help="linear (footsteps adaptive) | nonlinear (orientations θ free too, SQP in C)",
+    )
     common(p)
     p.set_defaults(func=cmd_codegen)
 

@@ -33,7 +33,7 @@ MODES = {"rti": 0, "converged": 1}
 BAD_INPUT = 3  # WALKOPT_BAD_INPUT
 
 
-class _Input(ctypes.Structure):
+class TickInput(ctypes.Structure):
     """walkopt_lmpc_input of walkopt_lmpc.h."""
 
     _fields_ = [
@@ -48,7 +48,7 @@ class _Input(ctypes.Structure):
     ]
 
 
-class _Settings(ctypes.Structure):
+class Settings(ctypes.Structure):
     """walkopt_nmpc_settings of walkopt_nmpc.h."""
 
     _fields_ = [("mode", ctypes.c_int), ("max_iter", ctypes.c_int), ("tol", ctypes.c_double)]
@@ -89,7 +89,7 @@ class CNonlinearMPC(MPCBase):
         self._Output = Output
         nl = params.nonlinear
         self.mode = nl.c_mode
-        self._settings = _Settings(MODES[nl.c_mode], nl.max_iter, nl.tolerance)
+        self._settings = Settings(MODES[nl.c_mode], nl.max_iter, nl.tolerance)
         self.lib.walkopt_nmpc_workspace_size.restype = ctypes.c_ulong
         self._ws = ctypes.create_string_buffer(self.lib.walkopt_nmpc_workspace_size())
         self._reference = np.ascontiguousarray(
@@ -109,7 +109,7 @@ class CNonlinearMPC(MPCBase):
         """Call ``walkopt_nmpc_step``: (status, solution w (n_variables,), fallback kind)."""
         landed = np.ascontiguousarray(np.column_stack([feet.positions, feet.theta]), dtype=float)
         dp = ctypes.POINTER(ctypes.c_double)
-        inp = _Input(
+        inp = TickInput(
             k,
             (ctypes.c_double * 3)(*state.x),
             (ctypes.c_double * 3)(*state.y),

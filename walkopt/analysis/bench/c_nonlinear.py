@@ -12,6 +12,7 @@ against the closed loop's, and the closed-loop difference of RTI from converged 
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import tempfile
@@ -24,7 +25,7 @@ from walkopt.codegen.generator import ROOT
 from walkopt.codegen.nonlinear import generate_nonlinear
 from walkopt.config import Params
 from walkopt.controllers.c_nonlinear import CNonlinearMPC
-from walkopt.exceptions import WalkoptError
+from walkopt.exceptions import ConfigError, WalkoptError
 from walkopt.simulation.closed_loop import SimulationResult, simulate
 from walkopt.simulation.metrics import summarize
 from walkopt.simulation.scenarios import (
@@ -102,6 +103,10 @@ def run_c_nonlinear_bench(
     """Per mode: median / p99 / max per tick [µs] of ``walkopt_nmpc_step`` over the turning
     scenarios (N = 15 by default), SQP iterations per tick, failures, the largest difference of the
     replayed solutions from the closed loop's; per scenario the RTI-vs-converged difference."""
+    if core is not None and core not in os.sched_getaffinity(0):
+        raise ConfigError(
+            "--core", core, f"one of this process's cores {sorted(os.sched_getaffinity(0))}"
+        )
     out: dict = {"flags": flags, "rounds": rounds, "repeats": repeats, "core": core}
     pin = ["taskset", "-c", str(core)] if core is not None and shutil.which("taskset") else []
     with tempfile.TemporaryDirectory(prefix="walkopt-nbench-") as tmp:
