@@ -18,6 +18,7 @@ static const int block_jerk[5] = {1, 0, 1, 0, 0};
 unsigned long walkopt_nmpc_workspace_size(void) { return (unsigned long)sizeof(walkopt_nmpc_workspace); }
 
 int walkopt_nmpc_init(walkopt_nmpc_workspace *ws, const walkopt_nmpc_settings *settings) {
+    int i;
     if (ws == NULL) return WALKOPT_BAD_INPUT;
     if (settings != NULL) {
         if (settings->mode != WALKOPT_NMPC_RTI && settings->mode != WALKOPT_NMPC_CONVERGED) return WALKOPT_BAD_INPUT;
@@ -30,6 +31,8 @@ int walkopt_nmpc_init(walkopt_nmpc_workspace *ws, const walkopt_nmpc_settings *s
         ws->settings.tol = WALKOPT_NL_TOL;
     }
     if (wqp_init(&ws->qp, WALKOPT_NL_NW, WALKOPT_NL_NG) != WQP_SOLVED) return WALKOPT_BAD_INPUT;
+    for (i = 0; i < WALKOPT_NL_NW * WALKOPT_NL_NW; ++i) ws->J[i] = walkopt_nl_J[i];
+    for (i = 0; i < WALKOPT_NL_NW; ++i) ws->J_end[i] = walkopt_nl_J_end[i];
     ws->n_warm = 0;
     ws->last_sample = -1;
     ws->last_landed = -1;
@@ -130,8 +133,8 @@ static int solve_qp(walkopt_nmpc_workspace *ws) {
     wqp_qp qp;
     qp.n = WALKOPT_NL_NW;
     qp.m = WALKOPT_NL_NG;
-    qp.J = walkopt_nl_J;
-    qp.J_end = walkopt_nl_J_end;
+    qp.J = ws->J;
+    qp.J_end = ws->J_end;
     qp.g = ws->grad;
     qp.A = NULL;
     qp.lb = ws->lb;
@@ -160,6 +163,104 @@ static void keep_active_set(walkopt_nmpc_workspace *ws, int shift) {
             ws->warm[ws->n_warm++] = con - 2 * WALKOPT_ROWS_PER_SAMPLE;
         }
     }
+}
+
+/* The last QP's multipliers by row, y_i (the Lagrangian's sign: the QP's stationarity reads
+ * H d + grad f + sum_i y_i a_i = 0), from its working set. */
+static void row_multipliers(walkopt_nmpc_workspace *ws) {
+    const int *active = wqp_active(ws->qp_ints);
+    const double *lambda = wqp_lambda(ws->qp_doubles);
+    int i;
+    for (i = 0; i < WALKOPT_NL_NG; ++i) ws->y[i] = 0.0;
+    for (i = 0; i < ws->qp.n_active; ++i)
+        ws->y[active[i] / 2] += (active[i] & 1) ? lambda[i] : -lambda[i];
+}
+
+/* J of the Hessian of the Lagrangian H + sum_i y_i d2g_i/dw2 in the yaws' rows and columns
+ * (those of the jerks and positions stay the cost's): with H_L = [A C; C' D] (A the constant
+ * block, L_A^-T its table J_A), J = [J_A, -Z J_S; 0, J_S] where Z = A^-1 C and J_S = L_S^-T for
+ * L_S L_S' = D - C' Z. Only J's last M columns change. When a pivot of L_S falls below a
+ * hundredth of the cost's (not positive definite enough) or CasADi fails, J is the table's. */
+static void update_hessian(walkopt_nmpc_workspace *ws) {
+#if WALKOPT_NL_THETA_CURVATURE
+    enum { M = WALKOPT_M, NW = WALKOPT_NL_NW, NU = WALKOPT_NL_NW - WALKOPT_M };
+    const double *arg[WALKOPT_NL_CASADI_ARG + 1];
+    double *res[WALKOPT_NL_CASADI_RES + 1];
+    double K[M * NW], S[M * M], L[M * M], inv[M * M], JS[M * M], Z[M][NU], t[NU];
+    int i, j, k, a, ok = 1;
+    arg[0] = ws->w;
+    arg[1] = ws->param;
+    arg[2] = ws->y;
+    res[0] = K; /* column-major: K[j * M + a] = d2(y'g)/d theta_a dw_j */
+    if (walkopt_nlp_theta_curvature(arg, res, ws->casadi_iw, ws->casadi_w, 0) != 0) ok = 0;
+    for (i = 0; i < M * NW && ok; ++i)
+        if (!isfinite(K[i])) ok = 0;
+    for (a = 0; a < M && ok; ++a) { /* Z[a] = A^-1 C[:, a] = J_A (J_A' c_a) */
+        for (i = 0; i < NU; ++i) t[i] = 0.0;
+        for (i = 0; i < NU; ++i) {
+            const double c = K[i * M + a];
+            if (c != 0.0)
+                for (k = i; k < walkopt_nl_J_end[i]; ++k) t[k] += c * walkopt_nl_J[i * NW + k];
+        }
+        for (i = 0; i < NU; ++i) {
+            double s = 0.0;
+            for (k = i; k < walkopt_nl_J_end[i]; ++k) s += walkopt_nl_J[i * NW + k] * t[k];
+            Z[a][i] = s;
+        }
+    }
+    for (a = 0; a < M && ok; ++a) /* S = D - C' Z (row-major, symmetric) */
+        for (j = 0; j < M; ++j) {
+            double s = walkopt_nl_H_theta[a * M + j] + K[(NU + j) * M + a];
+            for (i = 0; i < NU; ++i) s -= K[i * M + a] * Z[j][i];
+            S[a * M + j] = s;
+        }
+    for (j = 0; j < M && ok; ++j) { /* L L' = S, L lower, row-major */
+        double s = S[j * M + j];
+        for (k = 0; k < j; ++k) s -= L[j * M + k] * L[j * M + k];
+        if (!(s > 0.01 * walkopt_nl_H_theta[j * M + j])) {
+            ok = 0;
+            break;
+        }
+        L[j * M + j] = sqrt(s);
+        for (i = j + 1; i < M; ++i) {
+            double u = S[i * M + j];
+            for (k = 0; k < j; ++k) u -= L[i * M + k] * L[j * M + k];
+            L[i * M + j] = u / L[j * M + j];
+        }
+        for (k = j + 1; k < M; ++k) L[j * M + k] = 0.0;
+    }
+    if (ok) {
+        for (j = 0; j < M; ++j) /* inv = L^-1 (lower), column j */
+            for (i = 0; i < M; ++i) {
+                double u = i == j ? 1.0 : 0.0;
+                if (i < j) {
+                    inv[i * M + j] = 0.0;
+                    continue;
+                }
+                for (k = j; k < i; ++k) u -= L[i * M + k] * inv[k * M + j];
+                inv[i * M + j] = u / L[i * M + i];
+            }
+        for (i = 0; i < M; ++i) /* J_S = inv' */
+            for (j = 0; j < M; ++j) JS[i * M + j] = inv[j * M + i];
+    }
+    for (i = 0; i < NW; ++i) {
+        for (j = 0; j < M; ++j) {
+            double v;
+            if (!ok) {
+                v = walkopt_nl_J[i * NW + NU + j];
+            } else if (i < NU) {
+                v = 0.0;
+                for (a = 0; a < M; ++a) v -= Z[a][i] * JS[a * M + j];
+            } else {
+                v = JS[(i - NU) * M + j];
+            }
+            ws->J[i * NW + NU + j] = v;
+        }
+        ws->J_end[i] = ok ? NW : walkopt_nl_J_end[i];
+    }
+#else
+    (void)ws;
+#endif
 }
 
 /* Largest |multiplier| of the last QP (the l1 merit's penalty must exceed it). */
@@ -252,6 +353,8 @@ int walkopt_nmpc_step(walkopt_nmpc_workspace *ws, const walkopt_lmpc_input *in,
         }
         if (iter >= ws->settings.max_iter) break; /* WALKOPT_MAX_ITER */
         if (!line_search(ws, &mu)) break;
+        row_multipliers(ws);
+        update_hessian(ws);
     }
     if (status != WALKOPT_OK) {
         ws->n_warm = 0;
@@ -259,6 +362,8 @@ int walkopt_nmpc_step(walkopt_nmpc_workspace *ws, const walkopt_lmpc_input *in,
         if (kind == WALKOPT_FALLBACK_REFERENCE) reference_guess(ws->param, ws->w);
     } else {
         keep_active_set(ws, 1);
+        row_multipliers(ws); /* the next tick's first QP starts from this curvature */
+        update_hessian(ws);
         for (i = 0; i < WALKOPT_NL_NW; ++i) ws->last_w[i] = ws->w[i];
         ws->last_sample = in->sample;
         ws->last_landed = in->n_landed;

@@ -14,9 +14,12 @@
  *
  *     min 1/2 d'Hd + grad f(w)'d   s.t.   lbg - g(w) <= (dg/dw)(w) d <= ubg - g(w)
  *
- * with H the Hessian of the cost, which is constant (the constraints' curvature is left out:
- * Gauss-Newton / constant-Hessian SQP), so J = L^-T of H = L L' is a table; the constraint
- * matrix changes with theta, so wqp forms the columns of A H^-1 A' it needs at run time.
+ * with H the Hessian of the cost, which is constant, so J = L^-T of H = L L' is a table; the
+ * constraints' curvature is added in the yaws' rows and columns (where cos/sin(theta) put it),
+ * from the QP's multipliers after each QP: by block elimination only J's last M columns change
+ * (an M x M Schur complement is factorised; when it is not positive definite enough the cost's H
+ * alone is used). The jerks' and positions' block of H stays constant. The constraint matrix changes with theta,
+ * so wqp forms the columns of A H^-1 A' it needs at run time.
  *
  * Modes (walkopt_nmpc_settings.mode):
  * - WALKOPT_NMPC_RTI: real-time iteration, one QP per tick from the previous solution shifted by
@@ -73,6 +76,10 @@ typedef struct {
     double jac[WALKOPT_NL_JAC_NNZ + 1];   /* dg/dw's structural nonzeros, by row */
     double A_val[WALKOPT_NL_JAC_NNZ + 1]; /* and its numeric nonzeros by row (CSR) */
     int A_col[WALKOPT_NL_JAC_NNZ + 1], A_row[2 * WALKOPT_NL_NG];
+    double J[WALKOPT_NL_NW * WALKOPT_NL_NW]; /* L^-T of the QPs' Hessian: the table's, the yaws'
+                                                 block with the constraints' curvature */
+    double y[WALKOPT_NL_NG];              /* the last QP's row multipliers */
+    int J_end[WALKOPT_NL_NW];             /* end of each row's nonzeros in J */
     double casadi_w[WALKOPT_NL_CASADI_W + 1];
     long long casadi_iw[WALKOPT_NL_CASADI_IW + 1];
     int warm[WALKOPT_NL_NW];

@@ -98,6 +98,15 @@ def generate_nonlinear(
         )
     H = np.array(ca.Function("H", [], [H])()["o0"])
     J = np.linalg.inv(np.linalg.cholesky(H)).T  # H = L Lᵀ, J = L⁻ᵀ (upper triangular)
+    # The yaws' block of H is apart from the rest (the orientation cost is the only term in θ):
+    # the SQP adds the constraints' curvature in the yaws' rows and columns, Σ y_i ∂²g_i/∂θ∂w
+    # with the QP's row multipliers y, and refactorises by blocks: only J's last m columns change.
+    nw, m = w.shape[0], f.m
+    theta = w[nw - m :]
+    theta_apart = not np.any(H[nw - m :, : nw - m])
+    y = ca.SX.sym("y", nlp.g.shape[0])
+    # ∂²(yᵀg)/∂θ∂w (m x n): the yaws' rows of the constraints' curvature
+    curvature = ca.densify(ca.jacobian(ca.gradient(ca.dot(y, nlp.g), theta), w))
     functions = [
         ca.Function("walkopt_nlp_bounds", [p], [ca.densify(lo), ca.densify(up)], ["p"],
                     ["lbg", "ubg"]),
@@ -106,6 +115,8 @@ def generate_nonlinear(
                     ["w", "p"], ["f", "grad_f", "g", "jac_g_t"]),
         ca.Function("walkopt_nlp_values", [w, p], [nlp.f, ca.densify(nlp.g)], ["w", "p"],
                     ["f", "g"]),
+        ca.Function("walkopt_nlp_theta_curvature", [w, p, y], [curvature], ["w", "p", "y"],
+                    ["h"]),
     ]  # fmt: skip
     gen = ca.CodeGenerator("walkopt_nlp.c", {"with_header": True, "casadi_int": "long long int"})
     for fn in functions:
@@ -127,6 +138,7 @@ def generate_nonlinear(
         "WALKOPT_NL_NG": nlp.g.shape[0],
         "WALKOPT_NL_JAC_NNZ": pattern.nnz(),
         "WALKOPT_NL_COP_ROWS": n_cop,
+        "WALKOPT_NL_THETA_CURVATURE": int(theta_apart),
         "WALKOPT_NL_MAX_ITER": nl.max_iter,
         "WALKOPT_NL_CASADI_ARG": max(fn.sz_arg() for fn in functions),
         "WALKOPT_NL_CASADI_RES": max(fn.sz_res() for fn in functions),
@@ -144,6 +156,8 @@ def generate_nonlinear(
         " * each of its rows' nonzeros */",
         _array("walkopt_nl_J", J),
         _array("walkopt_nl_J_end", np.array([np.flatnonzero(r)[-1] + 1 for r in J]), "int"),
+        "/* the yaws' block of H (the last M rows and columns), the cost's part */",
+        _array("walkopt_nl_H_theta", H[nw - m :, nw - m :]),
         "/* the structural nonzeros of dg/dw by row (CSR), as walkopt_nlp_linear writes them */",
         _array("walkopt_nl_jac_start", np.array(pattern.colind()), "int"),
         _array("walkopt_nl_jac_col", np.array(pattern.row() or [0]), "int"),
