@@ -83,7 +83,7 @@ def compare(
     push = scenario_push(sc, params)
     if tolerance and push is not None:
         direction = float(np.degrees(np.arctan2(push.dv[1], push.dv[0])))
-        for name in ("linear", "nonlinear-sqp", "nonlinear-c-rti"):
+        for name in ("linear", "nonlinear-sqp", "nonlinear-c", "nonlinear-c-rti"):
             progress(f"[compare] push tolerance, {name}:")
             tol = push_tolerance(
                 controller_params(params, name), direction, push.time, progress=progress
