@@ -30,6 +30,10 @@ def test_wheel_carries_the_c_sources_and_generates_a_c_mpc(tmp_path):
         "templates/Makefile",
         "solver/wqp.c",
         "harness/bench_lmpc.c",
+        "templates/walkopt_nmpc.c",
+        "templates/Makefile.nmpc",
+        "templates/CMakeLists.nmpc.txt",
+        "harness/bench_nmpc.c",
     ):
         assert f"walkopt/codegen/sources/{f}" in names
 

@@ -23,8 +23,8 @@
  *
  * Modes (walkopt_nmpc_settings.mode):
  * - WALKOPT_NMPC_RTI: real-time iteration, one QP per tick from the previous solution shifted by
- *   one sample, full step. A tick with no previous solution to shift (the first, or after a
- *   failure) is solved as in the converged mode.
+ *   one sample, full step. A tick with no previous solution to shift (the first, or one N
+ *   samples or more after the last solved tick) is solved as in the converged mode.
  * - WALKOPT_NMPC_CONVERGED: SQP until the step's largest entry is <= tol, with a backtracking
  *   line search on the l1 merit function f + mu * sum of row violations (Armijo), at most
  *   max_iter QPs.

@@ -101,7 +101,7 @@ def run_c_nonlinear_bench(
     progress: Callable[[str], None] = print,
 ) -> dict:
     """Per mode: median / p99 / max per tick [µs] of ``walkopt_nmpc_step`` over the turning
-    scenarios (N = 15 by default), SQP iterations per tick, failures, the largest difference of the
+    scenarios with their own parameters (N = 15), SQP iterations per tick, failures, the largest difference of the
     replayed solutions from the closed loop's; per scenario the RTI-vs-converged difference."""
     if core is not None and core not in os.sched_getaffinity(0):
         raise ConfigError(
