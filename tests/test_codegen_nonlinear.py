@@ -1,5 +1,6 @@
 """The generated nonlinear C MPC (θ free): strict C99, CMake and sanitizer builds, the converged
-closed loop equal to the Python SQP and ipopt closed loops, RTI close to it, user constraint sets,
+closed loop equal to the Python SQP and ipopt closed loops, RTI close to it, random pushed ticks
+equal to the Python SQP, user constraint sets,
 input checks, settings and the fallback."""
 
 import ctypes
@@ -11,6 +12,8 @@ import sys
 import casadi as ca
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from walkopt.config import Params, load_params
 from walkopt.controllers.c_nonlinear import CNonlinearMPC, Settings, TickInput
@@ -268,3 +271,48 @@ def test_infeasible_and_iteration_limit_give_a_defined_command():
     plan = mpc.solve(0, com, feet)
     assert not plan.success and plan.status.startswith("iteration limit")
     assert mpc.last_iterations == 1
+
+
+@functools.cache
+def _python_sqp():
+    from walkopt.controllers.nonlinear import NonlinearMPC
+
+    p = load_params(overrides=["gait.path=arc", *NONLINEAR])
+    return NonlinearMPC(p), simulate(p)
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    k=st.integers(5, 150),
+    dvx=st.floats(-0.15, 0.15),
+    dvy=st.floats(-0.15, 0.15),
+)
+def test_property_c_equals_python_sqp_on_random_pushed_ticks(k, dvx, dvy):
+    """A random tick of the arc walk, the CoM velocity pushed: the converged C (cold, from the
+    reference) and the Python SQP return the same solution, feasible to 1e-9, or both fail."""
+    py, run = _python_sqp()
+    c = _cnmpc_arc()
+    k = min(k, run.ticks - 1)
+    n = c.timing.known(k)
+    feet = FeetState(run.footsteps[: n + 1], run.theta[: n + 1], run.fine_swing[k * 20])
+    x, y = run.states[k][:, 0].copy(), run.states[k][:, 1].copy()
+    x[1] += dvx
+    y[1] += dvy
+    state = CoMState(x, y)
+    py.reset()
+    c.reset()
+    a, b = py.solve(k, state, feet), c.solve(k, state, feet)
+    assert a.success == b.success
+    if a.success:
+        f = c.formulation
+        values = c.schedule.parameters(k, state, feet)
+        p = f.pack(values)
+        g = np.array(ca.Function("g", [f.nlp.w, f.nlp.p], [f.nlp.g])(b.decision, p)).ravel()
+        lo, up = (np.array(v).ravel() for v in f.nlp.bounds(p))
+        assert np.all(g >= lo - 1e-9) and np.all(g <= up + 1e-9)
+        assert np.abs(a.decision - b.decision).max() < 1e-6
+
+
+@functools.cache
+def _cnmpc_arc():
+    return CNonlinearMPC(load_params(overrides=["gait.path=arc", *NONLINEAR, "solver.backend=c"]))
