@@ -1,7 +1,6 @@
 """The generated nonlinear C MPC (θ free): strict C99, CMake and sanitizer builds, the converged
 closed loop equal to the Python SQP and ipopt closed loops, RTI close to it, random pushed ticks
-equal to the Python SQP, user constraint sets,
-input checks, settings and the fallback."""
+equal to the Python SQP, user constraint sets, input checks, settings and the fallback."""
 
 import ctypes
 import functools
