@@ -316,7 +316,7 @@ int walkopt_nmpc_step(walkopt_nmpc_workspace *ws, const walkopt_lmpc_input *in,
     if (ws == NULL || in == NULL || out == NULL || in->footsteps == NULL || in->reference == NULL)
         return WALKOPT_BAD_INPUT;
     if (in->sample < 0 || in->sample >= WALKOPT_TICKS) return WALKOPT_BAD_INPUT;
-    if (in->n_reference < 2 || in->n_reference > WALKOPT_MAX_REFERENCE) return WALKOPT_BAD_INPUT;
+    if (in->n_reference != WALKOPT_N_REFERENCE) return WALKOPT_BAD_INPUT;
     if (in->n_landed != walkopt_known[in->sample] + 1) return WALKOPT_BAD_INPUT;
     if (!finite_all(in->com_x, 3) || !finite_all(in->com_y, 3) || !finite_all(in->swing, 2) ||
         !finite_all(in->footsteps, 3 * (size_t)in->n_landed) ||

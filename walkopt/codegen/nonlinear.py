@@ -175,7 +175,12 @@ def build_nonlinear(
     """Generate and compile the nonlinear C MPC of ``params``; returns the shared library
     (``libwalkopt_nmpc.so``, cached by the configuration's hash)."""
     sources = b"".join(p.read_bytes() for p in sorted(ROOT.rglob("*")) if p.is_file())
-    key = json.dumps([params.to_dict(), [c.name for c in extra_constraints], flags], sort_keys=True)
+    # The push, the simulation and the C mode (a run-time setting) do not enter the generated code.
+    data = params.to_dict()
+    data.pop("push")
+    data.pop("simulation")
+    data["nonlinear"].pop("c_mode")
+    key = json.dumps([data, [c.name for c in extra_constraints], flags], sort_keys=True)
     digest = hashlib.sha256(key.encode() + sources).hexdigest()[:16]
     out = cache_dir("c-nmpc") / digest
     lib = out / "libwalkopt_nmpc.so"
