@@ -141,6 +141,9 @@ def test_every_command_ends_cleanly(base, capsys, data):
             assert "NaN" not in json.dumps(data_out) and "Infinity" not in json.dumps(data_out)
 
 
+NONLINEAR_C = ["simulate", "--backend", "c", "--footsteps", "nonlinear", "--set"]
+
+
 @pytest.mark.parametrize(
     "argv,fragment",
     [
@@ -150,34 +153,12 @@ def test_every_command_ends_cleanly(base, capsys, data):
         (["map", "--controllers", ","], "--controllers"),
         (["sweep", "--grid", "weights.jerk=1", "--workers", "0"], "--workers"),
         (["export-qps", "--out", "x.txt"], ".npz"),
-        (
-            [
-                "simulate",
-                "--backend",
-                "c",
-                "--footsteps",
-                "nonlinear",
-                "--set",
-                "nonlinear.solver=ipopt",
-            ],
-            "nonlinear.solver",
-        ),
+        ([*NONLINEAR_C, "nonlinear.solver=ipopt"], "nonlinear.solver"),
         (
             ["simulate", "--footsteps", "nonlinear", "--set", "nonlinear.c_mode=rti"],
             "nonlinear.c_mode",
         ),
-        (
-            [
-                "simulate",
-                "--backend",
-                "c",
-                "--footsteps",
-                "nonlinear",
-                "--set",
-                "nonlinear.max_iter=5000",
-            ],
-            "nonlinear.max_iter",
-        ),
+        ([*NONLINEAR_C, "nonlinear.max_iter=5000"], "nonlinear.max_iter"),
         (["codegen", "--out", "unused-dir", "--set", "footsteps.mode=nonlinear"], "--mode linear"),
         (["simulate", "--set", "gait.horizon=1"], "gait.horizon"),
         (["simulate", "--set", "gait.horizon=10000"], "gait.horizon"),
