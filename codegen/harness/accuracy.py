@@ -10,14 +10,11 @@ usage: PYTHONPATH=. python codegen/harness/accuracy.py [--horizon 60] [--cache D
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
-from dataclasses import replace
-
 import numpy as np
-
 
 
 def record(cache: Path, N: int) -> dict:
@@ -50,7 +47,6 @@ def record(cache: Path, N: int) -> dict:
             rows_per_sample=f.sole.n_rows,
         )
     return dict(np.load(path))
-
 
 
 def main() -> None:
