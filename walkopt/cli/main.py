@@ -123,6 +123,7 @@ def cmd_push_tolerance(args: argparse.Namespace) -> int:
         run = with_timing(params, mode, timing)
         tol = push_tolerance(run, direction, args.time, progress=progress, loop=args.loop)
         out[f"{key}_loop"] = tol.loop
+        out[f"{key}_backend"] = run.solver.backend
         out[f"{key}_max_dv_mps"] = tol.max_dv_mps
         out[f"{key}_mass_ratio"] = tol.mass_ratio
         out[f"{key}_fall_reason_above"] = tol.first_fall_reason
@@ -140,6 +141,8 @@ def cmd_push_tolerance(args: argparse.Namespace) -> int:
         + (f"{out['ratio_adaptive_timing']:.2f}" if out["ratio_adaptive_timing"] else "-")
     )
     print(_loops_line({k: out[f"{k}_loop"] for k, _, _ in CONTROLLERS_WITH_TIMING}))
+    print("MPC backend: " + ", ".join(f"{k} {out[f'{k}_backend']}" for k, _, _ in CONTROLLERS_WITH_TIMING)
+          + (" (the generated C MPC has no fixed-footstep scheme)" if params.solver.backend == "c" else ""))  # fmt: skip
     _json(args, out)
     return 0
 
