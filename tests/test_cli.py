@@ -51,14 +51,15 @@ def test_push_tolerance_json(tmp_path):
 
 
 def test_push_tolerance_with_the_c_backend(tmp_path):
-    """With solver.backend = c the fixed baseline, which the C MPC cannot solve, runs the CasADi
-    backend (said in the output and the JSON); the C schemes find the CasADi results."""
+    """With solver.backend = c every scheme runs the generated C MPC (said in the output and the
+    JSON) and finds the CasADi results."""
     args = ("push-tolerance", "--direction", "lateral", "--set", "gait.step_timing=adaptive")
     r = walkopt(*args, "--set", "solver.backend=c", "--json", str(tmp_path / "c.json"))
     assert r.returncode == 0, r.stderr
     c = json.loads((tmp_path / "c.json").read_text())
-    assert c["fixed_backend"] == "casadi" and "no fixed-footstep scheme" in r.stdout
-    assert c["adaptive_backend"] == c["adaptive_timing_backend"] == "c"
+    assert c["fixed_backend"] == c["adaptive_backend"] == c["adaptive_timing_backend"] == "c"
+    assert "MPC backend: fixed c, adaptive c, adaptive_timing c" in r.stdout
+    assert c["fixed_loop"] == c["adaptive_loop"] == "fast"
     r = walkopt(*args, "--json", str(tmp_path / "p.json"))
     p = json.loads((tmp_path / "p.json").read_text())
     for key in ("fixed_max_dv_mps", "adaptive_max_dv_mps", "adaptive_timing_max_dv_mps"):

@@ -153,6 +153,19 @@ def test_c_closed_loop_equals_casadi(scenario, overrides):
     assert np.abs(a.footsteps - b.footsteps).max() < 1e-8
 
 
+@pytest.mark.parametrize("scenario", ["walk", "lateral-push", "turn-push"])
+def test_c_fixed_scheme_equals_casadi(scenario):
+    """footsteps.mode = fixed generated (no footstep variables, WALKOPT_MF = 0): the same closed
+    loop as the CasADi MPC, the pushed runs falling at the same time."""
+    p = load_scenario_params(scenario, overrides=["footsteps.mode=fixed"])
+    push = scenario_push(get_scenario(scenario), p)
+    a, b = simulate(p, push), simulate(p.with_overrides({"solver.backend": "c"}), push)
+    assert a.ticks == b.ticks and a.diverged == b.diverged and b.failure is None
+    assert np.abs(a.jerks - b.jerks).max() < 1e-8
+    assert np.abs(a.footsteps - b.footsteps).max() < 1e-12  # the reference's
+    assert (a.diverged is None) == (push is None)
+
+
 def test_c_closed_loop_with_equality_and_inequality_user_rows():
     """A user set of both kinds: the first future footstep 5 cm behind its reference exactly (an
     equality row) and the CoM within 8 cm of y = 0 (inequality rows), in CasADi and in C."""

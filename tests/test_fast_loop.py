@@ -77,6 +77,20 @@ def test_scenarios_equal_the_python_loop(name, overrides):
     assert fast.judge(push, unperturbed, reuse=False) == expected
 
 
+@pytest.mark.parametrize("name", ["walk", "lateral-push", "turn-push"])
+def test_fixed_scheme_equals_the_python_loop(name):
+    """The fixed-footstep scheme (Wieber 2006) in the C loop, pushes that make it fall included:
+    the same run and the same fall judgement as the Python loop with the same C MPC."""
+    params = with_c(load_scenario_params(name, overrides=["footsteps.mode=fixed"]))
+    push = scenario_push(SCENARIOS[name], params)
+    mpc, fast = loops(params)
+    python = simulate(params, push, mpc=mpc)
+    assert_same_run(python, fast.simulate(push))
+    unperturbed = simulate(params, mpc=mpc) if push is not None else None
+    expected = judge_fall(python, unperturbed, sole_distances(python))
+    assert fast.judge(push, unperturbed) == expected
+
+
 @settings(max_examples=30, deadline=None)
 @given(
     time=st.floats(0.0, 1.0),

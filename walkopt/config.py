@@ -389,18 +389,18 @@ class Params:
                 nl.c_mode,
                 "converged unless solver.backend = c and footsteps.mode = nonlinear",
             )
-        if self.solver.backend == "c":  # the generated C MPC: adaptive or nonlinear, wqp
+        if self.solver.backend == "c":  # the generated C MPC: any scheme, wqp
             if self.footsteps.relaxed_weight != 0:
                 raise ConfigError(
                     "footsteps.relaxed_weight",
                     self.footsteps.relaxed_weight,
                     "0 with solver.backend = c (the generated C MPC has no relaxed variant)",
                 )
-            if self.footsteps.mode not in ("adaptive", "nonlinear"):
+            if self.footsteps.mode == "fixed" and self.gait.step_timing != "fixed":
                 raise ConfigError(
-                    "solver.backend",
-                    "c",
-                    f"footsteps.mode = adaptive | nonlinear (not {self.footsteps.mode})",
+                    "gait.step_timing",
+                    self.gait.step_timing,
+                    "fixed with footsteps.mode = fixed and solver.backend = c",
                 )
             if self.footsteps.mode == "nonlinear" and nl.solver != "sqp":
                 raise ConfigError(

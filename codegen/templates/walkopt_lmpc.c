@@ -99,13 +99,13 @@ void walkopt_lmpc_parameters(const walkopt_lmpc_input *in, double *p) {
 static int fallback(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in, int layout, double *u) {
     const int dk = in->sample - ws->last_sample, dc = in->n_landed - ws->last_landed;
     int i, block, start = 0;
-    const int sizes[4] = {WALKOPT_N, WALKOPT_M, WALKOPT_N, WALKOPT_M};
+    const int sizes[4] = {WALKOPT_N, WALKOPT_MF, WALKOPT_N, WALKOPT_MF};
     if (ws->last_sample < 0 || dk <= 0 || dk >= WALKOPT_N) {
         for (i = 0; i < WALKOPT_NV; ++i) u[i] = 0.0;
-        for (i = 0; i < WALKOPT_M; ++i) {
+        for (i = 0; i < WALKOPT_MF; ++i) {
             const double *r = in->reference + 3 * (size_t)walkopt_layout_reference_rows[layout][i];
             u[WALKOPT_N + i] = r[0];
-            u[2 * WALKOPT_N + WALKOPT_M + i] = r[1];
+            u[2 * WALKOPT_N + WALKOPT_MF + i] = r[1];
         }
         return WALKOPT_FALLBACK_REFERENCE;
     }
@@ -310,10 +310,16 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
     out->iterations = iterations;
     out->fallback = kind;
     out->jerk[0] = out->u[0];
-    out->jerk[1] = out->u[WALKOPT_N + WALKOPT_M];
+    out->jerk[1] = out->u[WALKOPT_N + WALKOPT_MF];
     for (i = 0; i < WALKOPT_M; ++i) {
+#if WALKOPT_MF
         out->footsteps[i][0] = out->u[WALKOPT_N + i];
-        out->footsteps[i][1] = out->u[2 * WALKOPT_N + WALKOPT_M + i];
+        out->footsteps[i][1] = out->u[2 * WALKOPT_N + WALKOPT_MF + i];
+#else /* the fixed scheme: the footsteps are the reference's */
+        const double *r = in->reference + 3 * (size_t)walkopt_layout_reference_rows[layout][i];
+        out->footsteps[i][0] = r[0];
+        out->footsteps[i][1] = r[1];
+#endif
     }
     if (c + 1 < WALKOPT_N_FOOTSTEPS) {
         out->liftoff = walkopt_liftoff[c + 1] + shift;

@@ -1,6 +1,7 @@
 /*
- * walkopt_lmpc: the walking MPC of walkopt (Diedam et al. 2008, adaptive footsteps), generated
- * as dependency-free C99. One call per sampling period T.
+ * walkopt_lmpc: the walking MPC of walkopt (Diedam et al. 2008, adaptive footsteps; or, with
+ * footsteps.mode = fixed, Wieber 2006's fixed footsteps: WALKOPT_MF = 0), generated as
+ * dependency-free C99. One call per sampling period T.
  *
  *   walkopt_lmpc_workspace ws;              // caller-owned; no heap, no global state
  *   walkopt_lmpc_init(&ws);
@@ -58,8 +59,10 @@ typedef struct {
 
 typedef struct {
     double jerk[2];                   /* the CoM jerk to apply for T [m/s^3], x and y */
-    double footsteps[WALKOPT_M][2];   /* planned footsteps F_{c+1} ... F_{c+M} [m] */
-    double u[WALKOPT_NV];             /* the whole solution (X''', X^f, Y''', Y^f) */
+    double footsteps[WALKOPT_M][2];   /* planned footsteps F_{c+1} ... F_{c+M} [m] (the
+                                         reference's in the fixed scheme) */
+    double u[WALKOPT_NV];             /* the whole solution (X''', X^f, Y''', Y^f; X^f and
+                                         Y^f have WALKOPT_MF entries: 0 when fixed) */
     int iterations;                   /* QP iterations (of every touchdown candidate solved) */
     int fallback;                     /* WALKOPT_FALLBACK_*: what out holds after a failure */
     int liftoff, touchdown;           /* samples at which the foot of F_{c+1} lifts off and lands,

@@ -141,8 +141,7 @@ def cmd_push_tolerance(args: argparse.Namespace) -> int:
         + (f"{out['ratio_adaptive_timing']:.2f}" if out["ratio_adaptive_timing"] else "-")
     )
     print(_loops_line({k: out[f"{k}_loop"] for k, _, _ in CONTROLLERS_WITH_TIMING}))
-    print("MPC backend: " + ", ".join(f"{k} {out[f'{k}_backend']}" for k, _, _ in CONTROLLERS_WITH_TIMING)
-          + (" (the generated C MPC has no fixed-footstep scheme)" if params.solver.backend == "c" else ""))  # fmt: skip
+    print("MPC backend: " + ", ".join(f"{k} {out[f'{k}_backend']}" for k, _, _ in CONTROLLERS_WITH_TIMING))  # fmt: skip
     _json(args, out)
     return 0
 

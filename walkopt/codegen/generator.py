@@ -65,15 +65,24 @@ def generate(
 ) -> Path:
     """Write the C MPC of ``params`` (linear, footsteps adaptive) into ``out``; returns ``out``."""
     params = check_walkable(params or Params())
-    if params.footsteps.mode != "adaptive":
-        raise ConfigError("footsteps.mode", params.footsteps.mode, "adaptive (the C MPC's scheme)")
+    mode = params.footsteps.mode
+    if mode not in ("adaptive", "fixed"):
+        raise ConfigError("footsteps.mode", mode, "adaptive or fixed (the linear C MPC's schemes)")
+    if mode == "fixed" and params.gait.step_timing != "fixed":
+        raise ConfigError(
+            "gait.step_timing",
+            params.gait.step_timing,
+            "fixed with footsteps.mode = fixed in the generated C MPC",
+        )
     if params.footsteps.relaxed_weight != 0:
         raise ConfigError(
             "footsteps.relaxed_weight",
             params.footsteps.relaxed_weight,
             "0 (the generated C MPC has no relaxed variant)",
         )
-    f = Formulation(params, extra_constraints, footsteps_free=True, orientations_free=False)
+    f = Formulation(
+        params, extra_constraints, footsteps_free=mode == "adaptive", orientations_free=False
+    )
     schedule = Schedule.from_params(params, f.sole, f.N, f.m)
     if not f.constant_hessian:
         raise ConfigError(
@@ -151,6 +160,7 @@ def generate(
     defines = {
         "WALKOPT_N": N,
         "WALKOPT_M": m,
+        "WALKOPT_MF": m if f.footsteps_free else 0,
         "WALKOPT_V": V,
         "WALKOPT_NV": f.n_variables,
         "WALKOPT_NR": int(A.shape[0]),

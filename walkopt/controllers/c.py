@@ -34,11 +34,14 @@ FALLBACKS = {
 
 
 class CMPC(MPCBase):
-    """The linear MPC (adaptive footsteps) solved by the generated C code."""
+    """The linear MPC (adaptive or fixed footsteps) solved by the generated C code."""
 
     def __init__(self, params: Params, extra_constraints: Sequence[ConstraintSet] = ()) -> None:
         formulation = Formulation(
-            params, tuple(extra_constraints), footsteps_free=True, orientations_free=False
+            params,
+            tuple(extra_constraints),
+            footsteps_free=params.footsteps.mode == "adaptive",
+            orientations_free=False,
         )
         super().__init__(params, extra_constraints, formulation)
         self.lib = ctypes.CDLL(str(build(params, extra_constraints)))

@@ -44,8 +44,8 @@ BAD_INPUT = 3  # WALKOPT_BAD_INPUT
 def fast_loop_unsupported(params: Params) -> str | None:
     """Why the fast loop cannot run ``params`` (a phrase), or None when it can."""
     f, g = params.footsteps, params.gait
-    if f.mode != "adaptive":
-        return f"footsteps.mode = {f.mode} (the generated C MPC solves the adaptive scheme only)"
+    if f.mode not in ("adaptive", "fixed"):
+        return f"footsteps.mode = {f.mode} (the C loop runs the linear C MPC)"
     if f.com_reference != "reference":
         return f"footsteps.com_reference = {f.com_reference} (the C MPC needs a constant Hessian)"
     if f.relaxed_weight > 0:

@@ -125,17 +125,14 @@ def heading_at(params: Params, t: float) -> float:
 
 
 def with_mode(params: Params, mode: str) -> Params:
-    """``params`` with ``footsteps.mode`` set to ``adaptive``, ``fixed`` or ``nonlinear``.
-
-    The generated C MPC (``solver.backend = c``) has no fixed-footstep scheme: a fixed run of a C
-    configuration takes the CasADi backend (its ``solver.backend`` says so)."""
-    solver = params.solver
-    if mode == "fixed" and solver.backend == "c":
-        solver = replace(solver, backend="casadi")
-    return replace(params, footsteps=replace(params.footsteps, mode=mode), solver=solver)
+    """``params`` with ``footsteps.mode`` set to ``adaptive``, ``fixed`` or ``nonlinear``."""
+    return replace(params, footsteps=replace(params.footsteps, mode=mode))
 
 
 def with_timing(params: Params, mode: str, step_timing: str) -> Params:
-    """``params`` with ``footsteps.mode`` and ``gait.step_timing`` (``fixed`` | ``adaptive``),
-    the backend as in :func:`with_mode`."""
-    return replace(with_mode(params, mode), gait=replace(params.gait, step_timing=step_timing))
+    """``params`` with ``footsteps.mode`` and ``gait.step_timing`` (``fixed`` | ``adaptive``)."""
+    return replace(
+        params,
+        footsteps=replace(params.footsteps, mode=mode),
+        gait=replace(params.gait, step_timing=step_timing),
+    )
