@@ -166,6 +166,21 @@ def test_c_fixed_scheme_equals_casadi(scenario):
     assert (a.diverged is None) == (push is None)
 
 
+@pytest.mark.parametrize("scenario", ["lateral-push", "turn-push"])
+def test_c_relaxed_variant_equals_casadi(scenario):
+    """footsteps.relaxed_weight > 0 generated (a second QP variant: its g, J and G tables): after
+    the detected push the lower footstep weight moves the steps (by more than 1 cm against the
+    nominal weight), and the C closed loop equals the CasADi one."""
+    p = load_scenario_params(scenario, overrides=["footsteps.relaxed_weight=1e4"])
+    push = scenario_push(get_scenario(scenario), p)
+    a, b = simulate(p, push), simulate(p.with_overrides({"solver.backend": "c"}), push)
+    nominal = simulate(load_scenario_params(scenario), push)
+    assert np.abs(a.footsteps - nominal.footsteps).max() > 0.01
+    assert a.ticks == b.ticks and a.diverged is None and b.diverged is None
+    assert np.abs(a.jerks - b.jerks).max() < 1e-8
+    assert np.abs(a.footsteps - b.footsteps).max() < 1e-8
+
+
 def test_c_closed_loop_with_equality_and_inequality_user_rows():
     """A user set of both kinds: the first future footstep 5 cm behind its reference exactly (an
     equality row) and the CoM within 8 cm of y = 0 (inequality rows), in CasADi and in C."""

@@ -77,11 +77,16 @@ def test_scenarios_equal_the_python_loop(name, overrides):
     assert fast.judge(push, unperturbed, reuse=False) == expected
 
 
-@pytest.mark.parametrize("name", ["walk", "lateral-push", "turn-push"])
-def test_fixed_scheme_equals_the_python_loop(name):
-    """The fixed-footstep scheme (Wieber 2006) in the C loop, pushes that make it fall included:
-    the same run and the same fall judgement as the Python loop with the same C MPC."""
-    params = with_c(load_scenario_params(name, overrides=["footsteps.mode=fixed"]))
+@pytest.mark.parametrize(
+    "name,override",
+    [(n, "footsteps.mode=fixed") for n in ("walk", "lateral-push", "turn-push")]
+    + [("lateral-push", "footsteps.relaxed_weight=1e4")],
+)
+def test_fixed_scheme_and_relaxed_variant_equal_the_python_loop(name, override):
+    """The fixed-footstep scheme (Wieber 2006; pushes that make it fall included) and the relaxed
+    variant in the C loop: the same run and the same fall judgement as the Python loop with the
+    same C MPC."""
+    params = with_c(load_scenario_params(name, overrides=[override]))
     push = scenario_push(SCENARIOS[name], params)
     mpc, fast = loops(params)
     python = simulate(params, push, mpc=mpc)
@@ -138,18 +143,21 @@ def test_push_tolerance_and_map_identical_both_ways():
 def test_loop_choice():
     p = Params()
     assert choose_loop(p) == "fast" and choose_loop(p, "python") == "python"
-    fixed = replace(p, footsteps=replace(p.footsteps, mode="fixed"))
-    assert choose_loop(fixed) == "python"
-    with pytest.raises(ConfigError, match="adaptive scheme only"):
-        choose_loop(fixed, "fast")
-    relaxed = replace(p, footsteps=replace(p.footsteps, relaxed_weight=1e4))
-    assert "relaxed_weight" in fast_loop_unsupported(relaxed)
+    for scheme in (  # what the C loop runs
+        replace(p, footsteps=replace(p.footsteps, mode="fixed")),
+        replace(p, footsteps=replace(p.footsteps, relaxed_weight=1e4)),
+    ):
+        assert fast_loop_unsupported(scheme) is None and choose_loop(scheme) == "fast"
+    nonlinear = replace(p, footsteps=replace(p.footsteps, mode="nonlinear"))
+    assert choose_loop(nonlinear) == "python"
+    with pytest.raises(ConfigError, match="linear C MPC"):
+        choose_loop(nonlinear, "fast")
     timing = replace(p, gait=replace(p.gait, step_timing="adaptive"))
     assert "step_timing" in fast_loop_unsupported(timing)
     with pytest.raises(ConfigError, match="--loop"):
         choose_loop(p, "turbo")
-    with pytest.raises(ConfigError, match="adaptive scheme only"):
-        FastLoop(fixed)
+    with pytest.raises(ConfigError, match="linear C MPC"):
+        FastLoop(nonlinear)
 
 
 def test_bad_input_is_a_status_code_and_one_line():

@@ -126,8 +126,8 @@ def test_swing_foot_trajectories_follow_the_actual_touchdowns(pushed):
         ({"gait.min_reaction_time": -0.1}, "gait.min_reaction_time = -0.1"),
         ({"gait.min_reaction_time": float("nan")}, "gait.min_reaction_time = nan"),
         (
-            {"footsteps.relaxed_weight": 0.5, "solver.backend": "c"},
-            "footsteps.relaxed_weight = 0.5",
+            {"footsteps.mode": "fixed", "gait.step_timing": "adaptive", "solver.backend": "c"},
+            "gait.step_timing = 'adaptive'",
         ),
         (
             {"gait.step_timing": "adaptive", "footsteps.mode": "nonlinear"},

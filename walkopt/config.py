@@ -390,12 +390,6 @@ class Params:
                 "converged unless solver.backend = c and footsteps.mode = nonlinear",
             )
         if self.solver.backend == "c":  # the generated C MPC: any scheme, wqp
-            if self.footsteps.relaxed_weight != 0:
-                raise ConfigError(
-                    "footsteps.relaxed_weight",
-                    self.footsteps.relaxed_weight,
-                    "0 with solver.backend = c (the generated C MPC has no relaxed variant)",
-                )
             if self.footsteps.mode == "fixed" and self.gait.step_timing != "fixed":
                 raise ConfigError(
                     "gait.step_timing",

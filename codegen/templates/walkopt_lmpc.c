@@ -18,6 +18,7 @@ int walkopt_lmpc_init(walkopt_lmpc_workspace *ws) {
     ws->shift = 0;
     ws->retime_step = ws->retime_detect = ws->retime_touchdown = -1;
     ws->predicted_sample = -1;
+    ws->relax_until = -1;
     ws->predicted_velocity[0] = ws->predicted_velocity[1] = 0.0;
     return WALKOPT_OK;
 }
@@ -124,32 +125,54 @@ static int fallback(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in, in
  * on success the next tick's warm start (this active set, the CoP rows moved one sample earlier)
  * goes to next_warm. Returns a WQP_* status; *iterations grows by the solver's. */
 static int solve_tick(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in, int layout,
-                      int phase, double *p, double *u, int *next_warm, int *n_next,
+                      int phase, int relaxed, double *p, double *u, int *next_warm, int *n_next,
                       int *iterations) {
     const double *arg[WALKOPT_CASADI_ARG + 1];
     double *res[WALKOPT_CASADI_RES + 1];
     wqp_qp qp;
     int status, i;
+    int (*const_data)(const double **, double **, long long *, double *, int);
+    const int *G_row, *G_col;
+    const double *G_val, *row_scale;
     tick_parameters(in, layout, p);
     for (i = 0; i < WALKOPT_N_INPUTS; ++i) arg[i] = p + walkopt_param_start[i];
     res[0] = ws->g;
     res[1] = ws->lba;
     res[2] = ws->uba;
-    if (walkopt_qp_data(arg, res, ws->casadi_iw, ws->casadi_w, 0) != 0) return WQP_BAD_INPUT;
-    qp.n = WALKOPT_NV;
-    qp.m = WALKOPT_NR;
+    /* the QP variant: nominal, or the relaxed footstep weight (its g, J and G tables; same A) */
+    const_data = walkopt_qp_data;
     qp.J = walkopt_J;
     qp.J_end = walkopt_J_end;
+    G_row = walkopt_G_row[phase < 0 ? 0 : phase];
+    G_col = walkopt_G_col;
+    G_val = walkopt_G_val;
+    row_scale = walkopt_row_scale[phase < 0 ? 0 : phase];
+#if WALKOPT_RELAXED
+    if (relaxed) {
+        const_data = walkopt_qp_data_relaxed;
+        qp.J = walkopt_J_relaxed;
+        qp.J_end = walkopt_J_end_relaxed;
+        G_row = walkopt_G_row_relaxed[phase < 0 ? 0 : phase];
+        G_col = walkopt_G_col_relaxed;
+        G_val = walkopt_G_val_relaxed;
+        row_scale = walkopt_row_scale_relaxed[phase < 0 ? 0 : phase];
+    }
+#else
+    (void)relaxed;
+#endif
+    if (const_data(arg, res, ws->casadi_iw, ws->casadi_w, 0) != 0) return WQP_BAD_INPUT;
+    qp.n = WALKOPT_NV;
+    qp.m = WALKOPT_NR;
     qp.g = ws->g;
     qp.A = NULL;
     qp.lb = ws->lba;
     qp.ub = ws->uba;
     qp.G = NULL;
     if (phase_matches(p, phase)) { /* this tick's A is the phase's: its tables serve */
-        qp.G_row = walkopt_G_row[phase];
-        qp.G_col = walkopt_G_col;
-        qp.G_val = walkopt_G_val;
-        qp.row_scale = walkopt_row_scale[phase];
+        qp.G_row = G_row;
+        qp.G_col = G_col;
+        qp.G_val = G_val;
+        qp.row_scale = row_scale;
         qp.A_row = walkopt_A_row[phase];
         qp.A_col = walkopt_A_col;
         qp.A_val = walkopt_A_val;
@@ -183,13 +206,21 @@ static int solve_tick(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in, 
 
 #if WALKOPT_ADAPTIVE_TIMING
 /* The full cost (15) of solution u under parameters p, constant terms included. */
-static double tick_cost(walkopt_lmpc_workspace *ws, const double *u, const double *p) {
+static double tick_cost(walkopt_lmpc_workspace *ws, int relaxed, const double *u, const double *p) {
     const double *arg[WALKOPT_CASADI_ARG + 1];
     double *res[WALKOPT_CASADI_RES + 1];
     double f = 0.0;
     arg[0] = u;
     arg[1] = p;
     res[0] = &f;
+#if WALKOPT_RELAXED
+    if (relaxed) {
+        walkopt_cost_relaxed(arg, res, ws->casadi_iw, ws->casadi_w, 0);
+        return f;
+    }
+#else
+    (void)relaxed;
+#endif
     walkopt_cost(arg, res, ws->casadi_iw, ws->casadi_w, 0);
     return f;
 }
@@ -207,7 +238,8 @@ static int candidate_layout(int kn, int j, int s) {
 
 int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
                       walkopt_lmpc_output *out) {
-    int status, i, kn, c, layout, shift, step, detect, touchdown, chosen, n_next = 0;
+    int status, i, kn, c, layout, shift, step, detect, touchdown, chosen, relax_until, relaxed;
+    int n_next = 0;
     int iterations = 0, kind = WALKOPT_FALLBACK_NONE;
     if (ws == NULL || in == NULL || out == NULL || in->footsteps == NULL || in->reference == NULL)
         return WALKOPT_BAD_INPUT;
@@ -218,6 +250,7 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
     step = ws->retime_step;
     detect = ws->retime_detect;
     touchdown = ws->retime_touchdown;
+    relax_until = ws->relax_until;
     if (step >= 0 && in->sample >= touchdown) {
         shift += touchdown - (walkopt_touchdown[step] + ws->shift);
         step = -1;
@@ -231,18 +264,25 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
         !finite_all(in->reference, 3 * (size_t)in->n_reference))
         return WALKOPT_BAD_INPUT;
     c = in->n_landed - 1;
-#if WALKOPT_ADAPTIVE_TIMING
-    /* a push: the CoM velocity off the last plan's prediction; the next footstep may be re-timed */
-    if (ws->predicted_sample == in->sample && c + 1 < WALKOPT_N_FOOTSTEPS &&
+#if WALKOPT_DETECT_PUSH
+    /* a push: the CoM velocity off the last plan's prediction; the footstep weight relaxed for
+     * the next WALKOPT_RELAX_STEPS touchdowns, the next footstep may be re-timed */
+    if (ws->predicted_sample == in->sample &&
         (fabs(in->com_x[1] - ws->predicted_velocity[0]) > WALKOPT_PUSH_DETECTION ||
          fabs(in->com_y[1] - ws->predicted_velocity[1]) > WALKOPT_PUSH_DETECTION)) {
-        if (step != c + 1) {
-            step = c + 1;
-            touchdown = walkopt_touchdown[step] + shift;
+        relax_until = c + 1 + WALKOPT_RELAX_STEPS;
+#if WALKOPT_ADAPTIVE_TIMING
+        if (c + 1 < WALKOPT_N_FOOTSTEPS) {
+            if (step != c + 1) {
+                step = c + 1;
+                touchdown = walkopt_touchdown[step] + shift;
+            }
+            detect = in->sample;
         }
-        detect = in->sample;
+#endif
     }
 #endif
+    relaxed = WALKOPT_RELAXED && c + 1 < relax_until;
     layout = walkopt_layout_of[kn];
 #if WALKOPT_ADAPTIVE_TIMING
     if (step >= 0 && touchdown != walkopt_touchdown[step] + shift) {
@@ -251,13 +291,13 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
     }
 #endif
     if (ws->last_sample != in->sample - 1) ws->n_warm = 0;
-    status = solve_tick(ws, in, layout, walkopt_phase_of[kn], ws->param, ws->u, ws->next_warm,
-                        &n_next, &iterations);
+    status = solve_tick(ws, in, layout, walkopt_phase_of[kn], relaxed, ws->param, ws->u,
+                        ws->next_warm, &n_next, &iterations);
     if (status == WQP_BAD_INPUT) return WALKOPT_BAD_INPUT; /* NaN from the data: out untouched */
     chosen = touchdown;
 #if WALKOPT_ADAPTIVE_TIMING
     if (step >= 0) { /* the other touchdown samples, in order; the lowest cost (15) wins */
-        double best = status == WQP_SOLVED ? tick_cost(ws, ws->u, ws->param) : HUGE_VAL;
+        double best = status == WQP_SOLVED ? tick_cost(ws, relaxed, ws->u, ws->param) : HUGE_VAL;
         int e, n_cand = 0;
         for (e = walkopt_candidate_start[kn]; e < walkopt_candidate_start[kn + 1]; ++e) {
             const int s = walkopt_candidate_touchdown[e] + shift;
@@ -266,10 +306,10 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
             if (walkopt_candidate_step[e] != step || s == touchdown ||
                 s < detect + WALKOPT_REACTION_SAMPLES || !walkopt_candidate_fits[e])
                 continue;
-            st = solve_tick(ws, in, walkopt_candidate_layout[e], walkopt_phase_of[kn], ws->cand_param,
-                            ws->cand_u, ws->cand_warm, &n_cand, &iterations);
+            st = solve_tick(ws, in, walkopt_candidate_layout[e], walkopt_phase_of[kn], relaxed,
+                            ws->cand_param, ws->cand_u, ws->cand_warm, &n_cand, &iterations);
             if (st == WQP_BAD_INPUT) return WALKOPT_BAD_INPUT;
-            if (st == WQP_SOLVED && (f = tick_cost(ws, ws->cand_u, ws->cand_param)) < best) {
+            if (st == WQP_SOLVED && (f = tick_cost(ws, relaxed, ws->cand_u, ws->cand_param)) < best) {
                 best = f;
                 chosen = s;
                 layout = walkopt_candidate_layout[e];
@@ -295,7 +335,8 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
     ws->retime_step = step;
     ws->retime_detect = detect;
     ws->retime_touchdown = chosen;
-#if WALKOPT_ADAPTIVE_TIMING
+    ws->relax_until = relax_until;
+#if WALKOPT_DETECT_PUSH
     { /* the CoM velocity this command predicts at the next sample */
         const double *arg[WALKOPT_CASADI_ARG + 1];
         double *res[WALKOPT_CASADI_RES + 1];

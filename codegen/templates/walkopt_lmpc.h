@@ -19,6 +19,9 @@
  * layouts are generated tables, each candidate is solved in turn and the lowest full cost wins,
  * as in the Python MPC. out->liftoff / out->touchdown say when the next foot moves.
  *
+ * With footsteps.relaxed_weight > 0 (WALKOPT_RELAXED), a detected push switches to the QP of that
+ * footstep weight for footsteps.relax_steps touchdowns (its own J and G tables), as in Python.
+ *
  * The workspace holds no pointers: it may be copied (struct assignment, memcpy) and the copy
  * stepped independently of the original.
  */
@@ -27,6 +30,9 @@
 
 #include "walkopt_tables.h"
 #include "wqp.h"
+
+/* push detection (the relaxed variant, step timing adaptation) */
+#define WALKOPT_DETECT_PUSH (WALKOPT_ADAPTIVE_TIMING || WALKOPT_RELAXED)
 
 #ifdef __cplusplus
 extern "C" {
@@ -88,6 +94,7 @@ typedef struct {
      * the footstep re-timed after the push detected at retime_detect, landing at
      * retime_touchdown (-1: none); the CoM velocity predicted for predicted_sample */
     int shift, retime_step, retime_detect, retime_touchdown, predicted_sample;
+    int relax_until;                  /* relaxed footstep weight while fewer feet have landed */
     double predicted_velocity[2];
     double cand_param[WALKOPT_NP], cand_u[WALKOPT_NV];  /* a touchdown candidate's tick */
     int cand_warm[WALKOPT_NV], next_warm[WALKOPT_NV];

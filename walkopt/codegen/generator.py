@@ -74,15 +74,22 @@ def generate(
             params.gait.step_timing,
             "fixed with footsteps.mode = fixed in the generated C MPC",
         )
-    if params.footsteps.relaxed_weight != 0:
-        raise ConfigError(
-            "footsteps.relaxed_weight",
-            params.footsteps.relaxed_weight,
-            "0 (the generated C MPC has no relaxed variant)",
-        )
     f = Formulation(
         params, extra_constraints, footsteps_free=mode == "adaptive", orientations_free=False
     )
+    # The relaxed variant (footsteps.relaxed_weight > 0): after a detected push, for
+    # footsteps.relax_steps touchdowns, the QP of a lower footstep weight: another H and g, the
+    # same A, so its own J and G tables beside the nominal ones (suffix _relaxed).
+    # (The fixed scheme has no footstep weight to relax: as in the Python MPC, none.)
+    variants = {"": f}
+    if params.footsteps.relaxed_weight > 0 and f.footsteps_free:
+        relaxed = dataclasses.replace(
+            params,
+            weights=dataclasses.replace(params.weights, footstep=params.footsteps.relaxed_weight),
+        )
+        variants["_relaxed"] = Formulation(
+            relaxed, extra_constraints, footsteps_free=True, orientations_free=False
+        )
     schedule = Schedule.from_params(params, f.sole, f.N, f.m)
     if not f.constant_hessian:
         raise ConfigError(
@@ -98,14 +105,17 @@ def generate(
     # structural nonzeros, by rows: the sparse output of Aᵀ, whose column-compressed storage is
     # A's rows (CSR, the pattern written as a table).
     inputs = [ca.SX.sym(k, *s) for k, s in shapes.items()]
-    g, A, lba, uba = (f.qp(*inputs)[i] for i in (1, 2, 3, 4))
-    data = ca.Function(
-        "walkopt_qp_data",
-        inputs,
-        [ca.densify(g), ca.densify(lba), ca.densify(uba)],
-        list(shapes),
-        ["g", "lba", "uba"],
-    )
+    A = f.qp(*inputs)[2]
+    functions = []
+    for sfx, fv in variants.items():
+        g, lba, uba = (fv.qp(*inputs)[i] for i in (1, 3, 4))
+        functions.append(ca.Function(
+            f"walkopt_qp_data{sfx}",
+            inputs,
+            [ca.densify(g), ca.densify(lba), ca.densify(uba)],
+            list(shapes),
+            ["g", "lba", "uba"],
+        ))  # fmt: skip
     matrix = ca.Function("walkopt_qp_matrix", inputs, [A.T], list(shapes), ["At"])
     pattern = A.T.sparsity()
     gen = ca.CodeGenerator(
@@ -113,14 +123,16 @@ def generate(
     )
     # The tick's parameters from its layout: the Function the Python schedule evaluates.
     tick = tick_function(f.sole, params.robot.safety_margin, N, m)
-    functions = [data, matrix, tick]
-    if params.gait.step_timing == "adaptive":
-        # choosing among touchdown candidates: the full cost (15) of a solution, constant terms
-        # included, and the CoM velocity it predicts at the next sample (push detection)
+    functions += [matrix, tick]
+    adaptive_timing = params.gait.step_timing == "adaptive"
+    if adaptive_timing:  # choosing among touchdown candidates: the full cost (15), constants in
+        for sfx, fv in variants.items():
+            nlp = fv.nlp
+            functions.append(
+                ca.Function(f"walkopt_cost{sfx}", [nlp.w, nlp.p], [nlp.f], ["u", "p"], ["f"])
+            )
+    if adaptive_timing or len(variants) > 1:  # push detection: the CoM velocity predicted
         u = ca.SX.sym("u", f.n_variables)
-        functions.append(
-            ca.Function("walkopt_cost", [f.nlp.w, f.nlp.p], [f.nlp.f], ["u", "p"], ["f"])
-        )
         velocity = f.predict(u, *inputs)[2][0, :].T
         functions.append(ca.Function("walkopt_next_velocity", [u, *inputs], [velocity]))
     for fn in functions:
@@ -135,15 +147,20 @@ def generate(
 
     # Constant Hessian: factorise once.
     values = schedule.parameters(0, *schedule.initial_state())
-    H = np.array(f.qp(**values)["H"])
-    J = np.linalg.inv(np.linalg.cholesky(H)).T
     starts, offset = [], 0
     for s in shapes.values():
         starts.append(offset)
         offset += s[0] * s[1]
-    key, key_index, phase_of, grams, matrices = _phases(schedule, list(shapes), inputs, A, J)
-    g_row, g_col, g_val = _sparse_rows(grams)
-    scales = [1 / np.sqrt(np.where(G.diagonal() > 0, G.diagonal(), 1.0)) for G in grams]
+    key, key_index, phase_of, matrices = _phases(schedule, list(shapes), inputs, A)
+    Js = {
+        sfx: np.linalg.inv(np.linalg.cholesky(np.array(fv.qp(**values)["H"]))).T
+        for sfx, fv in variants.items()
+    }
+    tables = [_factor_tables(sfx, J, matrices) for sfx, J in Js.items()]
+    if sum(nnz for _, nnz in tables) > MAX_GRAM_NONZEROS:  # no phases: the general path only
+        key, phase_of, matrices = [], [-1] * t.end_sample, []
+        tables = [_factor_tables(sfx, J, matrices) for sfx, J in Js.items()]
+    factor_tables = [line for lines, _ in tables for line in lines]
     a_row, a_col, a_val = _sparse_rows(matrices)
     support = np.full((t.end_sample + N + 1, 2), -1, dtype=int)
     for s in range(t.end_sample + N + 1):
@@ -183,11 +200,13 @@ def generate(
         "WALKOPT_TICK_IW": tick.sz_iw(),
         "WALKOPT_TICK_W": tick.sz_w(),
         "WALKOPT_N_LAYOUTS": len(layouts.flat),
-        "WALKOPT_ADAPTIVE_TIMING": int(params.gait.step_timing == "adaptive"),
+        "WALKOPT_ADAPTIVE_TIMING": int(adaptive_timing),
         "WALKOPT_REACTION_SAMPLES": t.reaction_samples(params.gait.min_reaction_time),
         "WALKOPT_N_CANDIDATES": len(candidates["touchdown"]),
         "WALKOPT_N_KEY": len(key_index),
-        "WALKOPT_N_PHASES": len(grams),
+        "WALKOPT_N_PHASES": len(matrices),
+        "WALKOPT_RELAXED": int(len(variants) > 1),
+        "WALKOPT_RELAX_STEPS": params.footsteps.relax_steps,
     }
     floats = {
         "WALKOPT_T": t.T,
@@ -203,22 +222,15 @@ def generate(
         *(f"#define {k} {v!r}" for k, v in floats.items()),
         *(f"#define WALKOPT_P_{k.upper()} {s}" for k, s in zip(shapes, starts, strict=True)),
         _array("walkopt_param_start", np.array(starts), "int"),
-        "/* J = L^-T (H = L L', upper triangular) and the end of each of its rows' nonzeros */",
-        _array("walkopt_J", J),
-        _array("walkopt_J_end", np.array([np.flatnonzero(row)[-1] + 1 for row in J]), "int"),
+        *factor_tables,
         "/* per gait phase: the parameter entries A depends on (indices into the parameter vector),",
         " * their values when the phase's A and G = A H^-1 A' were computed, and the phase of each",
         " * sample (-1: none) */",
         _array("walkopt_key_index", np.array(key_index or [0]), "int"),
         _array("walkopt_phase_key", np.array(key) if len(key) else np.zeros(1)),
         _array("walkopt_phase_of", np.array(phase_of), "int"),
-        "/* per phase, G by sparse rows (identical rows stored once): row i's nonzeros are",
-        " * entries walkopt_G_row[phase][2i] .. [2i+1]-1 of the col/val arrays; the weights",
-        " * 1/sqrt(G_ii) of the rows' violations; A by sparse rows alike */",
-        _array("walkopt_G_row", np.array(g_row) if g_row else np.zeros((1, 1)), "int", rows=True),
-        _array("walkopt_G_col", np.array(g_col or [0]), "int"),
-        _array("walkopt_G_val", np.array(g_val or [0.0])),
-        _array("walkopt_row_scale", np.array(scales) if scales else np.zeros((1, 1)), rows=True),
+        "/* per phase, A by sparse rows (identical rows stored once): row i's nonzeros are",
+        " * entries walkopt_A_row[phase][2i] .. [2i+1]-1 of the col/val arrays */",
         _array("walkopt_A_row", np.array(a_row) if a_row else np.zeros((1, 1)), "int", rows=True),
         _array("walkopt_A_col", np.array(a_col or [0]), "int"),
         _array("walkopt_A_val", np.array(a_val or [0.0])),
@@ -325,20 +337,20 @@ def _candidates(schedule: Schedule, params: Params, layouts: _Layouts) -> dict[s
 
 
 def _phases(
-    schedule: Schedule, names: list[str], inputs: list, A: ca.SX, J: np.ndarray
-) -> tuple[list[float], list[int], list[int], list[np.ndarray], list[np.ndarray]]:
+    schedule: Schedule, names: list[str], inputs: list, A: ca.SX
+) -> tuple[list[float], list[int], list[int], list[np.ndarray]]:
     """The constraint matrix A depends on a few parameters only (support weights, yaws, sides):
     their indices in the parameter vector, and for each sample of the walk with the
-    configuration's reference footsteps their values (the phase's key), A and G = A H⁻¹ Aᵀ, one
-    per distinct key. The C code uses a phase's A and G only when the tick's key equals it
-    exactly (A is then the tick's matrix, as CasADi evaluates it)."""
+    configuration's reference footsteps their values (the phase's key) and A, one per distinct
+    key. The C code uses a phase's tables only when the tick's key equals it exactly (A is then
+    the tick's matrix, as CasADi evaluates it)."""
     t = schedule.timing
     p = ca.vertcat(*(ca.vec(s) for s in inputs))
     key_index = sorted(set(ca.jacobian(ca.vec(A), p).sparsity().get_col()))
     matrix = ca.Function("A", inputs, [A])
     ref = schedule.reference
     keys: dict[bytes, int] = {}
-    key, phase_of, grams, matrices = [], [], [], []
+    key, phase_of, matrices = [], [], []
     com, _ = schedule.initial_state()
     for k in range(t.end_sample):
         c = t.known(k)
@@ -347,17 +359,39 @@ def _phases(
         vec = np.concatenate([np.asarray(values[n], dtype=float).ravel(order="F") for n in names])
         kv = vec[key_index]
         if kv.tobytes() not in keys:
-            keys[kv.tobytes()] = len(grams)
-            Ak = np.array(matrix(*(values[n] for n in names)))
-            M = Ak @ J  # A L⁻ᵀ: G = M Mᵀ = A H⁻¹ Aᵀ
-            G = M @ M.T
-            grams.append((G + G.T) / 2)
-            matrices.append(Ak)
+            keys[kv.tobytes()] = len(matrices)
+            matrices.append(np.array(matrix(*(values[n] for n in names))))
             key.extend(kv.tolist())
         phase_of.append(keys[kv.tobytes()])
-    if sum(int((g != 0).sum()) for g in grams) > MAX_GRAM_NONZEROS:
-        return [], key_index, [-1] * t.end_sample, [], []
-    return key, key_index, phase_of, grams, matrices
+    return key, key_index, phase_of, matrices
+
+
+def _factor_tables(sfx: str, J: np.ndarray, matrices: list[np.ndarray]) -> tuple[list[str], int]:
+    """C tables of one QP variant (suffix ``sfx``): J = L⁻ᵀ of its constant H = L Lᵀ (upper
+    triangular) and the end of each of its rows' nonzeros; per phase, the dual matrix
+    G = A H⁻¹ Aᵀ = (A J)(A J)ᵀ by sparse rows (identical rows stored once: row i's nonzeros are
+    entries walkopt_G_row[phase][2i] .. [2i+1]-1 of the col/val arrays) and the weights
+    1/sqrt(G_ii) of the rows' violations. Returns the tables and G's nonzeros in all."""
+    grams = []
+    for Ak in matrices:
+        M = Ak @ J
+        G = M @ M.T
+        grams.append((G + G.T) / 2)
+    g_row, g_col, g_val = _sparse_rows(grams)
+    scales = [1 / np.sqrt(np.where(G.diagonal() > 0, G.diagonal(), 1.0)) for G in grams]
+    return [
+        f"/* variant '{sfx}': J = L^-T (H = L L', upper triangular), the end of each of its rows'",
+        " * nonzeros; per phase G = A H^-1 A' by sparse rows (row i: entries G_row[phase][2i] ..",
+        " * [2i+1]-1 of the col/val arrays) and the weights 1/sqrt(G_ii) of the rows' violations */",
+        _array(f"walkopt_J{sfx}", J),
+        _array(f"walkopt_J_end{sfx}", np.array([np.flatnonzero(row)[-1] + 1 for row in J]), "int"),
+        _array(f"walkopt_G_row{sfx}", np.array(g_row) if g_row else np.zeros((1, 1)), "int", True),
+        _array(f"walkopt_G_col{sfx}", np.array(g_col or [0]), "int"),
+        _array(f"walkopt_G_val{sfx}", np.array(g_val or [0.0])),
+        _array(
+            f"walkopt_row_scale{sfx}", np.array(scales) if scales else np.zeros((1, 1)), rows=True
+        ),
+    ], sum(int((G != 0).sum()) for G in grams)
 
 
 def _sparse_rows(matrices: list[np.ndarray]) -> tuple[list[list[int]], list[int], list[float]]:

@@ -48,8 +48,6 @@ def fast_loop_unsupported(params: Params) -> str | None:
         return f"footsteps.mode = {f.mode} (the C loop runs the linear C MPC)"
     if f.com_reference != "reference":
         return f"footsteps.com_reference = {f.com_reference} (the C MPC needs a constant Hessian)"
-    if f.relaxed_weight > 0:
-        return "footsteps.relaxed_weight > 0 (a second Hessian after a push: Python MPC only)"
     if g.step_timing != "fixed":
         return f"gait.step_timing = {g.step_timing} (the C plant keeps the fixed touchdowns)"
     if shutil.which("cc") is None or shutil.which("make") is None:
