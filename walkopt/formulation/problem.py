@@ -18,6 +18,7 @@ from the same objects: one source of truth.
 
 from __future__ import annotations
 
+import functools
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -114,13 +115,12 @@ class Formulation:
     N: int = field(init=False)
     m: int = field(init=False)
     horizon: Horizon = field(init=False)
-    qp: ca.Function | None = field(init=False)
     nlp: NLP = field(init=False)
     predict: ca.Function = field(init=False)
     rows: dict[str, slice] = field(init=False)
     blocks: list[tuple[int, str]] = field(init=False)
     n_variables: int = field(init=False)
-    constant_hessian: bool = field(init=False)
+    _linear: tuple | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         p = self.params
@@ -195,26 +195,9 @@ class Formulation:
         names = list(pdict)
         pvec = ca.vertcat(*map(ca.vec, pdict.values()))
         self.nlp = NLP(w, pvec, cost, e, ca.Function("walkopt_nlp_bounds", [pvec], [lo, up]))
-        self.qp, self.constant_hessian = None, False
-        if linear:
-            zero = ca.DM.zeros(w.shape)
-            e0 = ca.substitute(e, w, zero)
-            H = ca.hessian(cost, w)[0]
-            # (18) gives a constant H (24) that can be factorised once; (17) does not (20).
-            self.constant_hessian = not ca.depends_on(H, pvec)
-            self.qp = ca.Function(
-                "walkopt_qp",
-                list(pdict.values()),
-                [
-                    H,
-                    ca.substitute(ca.gradient(cost, w), w, zero),
-                    ca.jacobian(e, w),
-                    lo - e0,
-                    up - e0,
-                ],
-                names,
-                ["H", "g", "A", "lba", "uba"],
-            )
+        # The QP is built on first use (its Hessian and Jacobian take seconds at long horizons,
+        # and the viability LP needs neither).
+        self._linear = (cost, w, e, lo, up, pdict, names, pvec) if linear else None
         self.predict = ca.Function(
             "walkopt_predict",
             [w, *pdict.values()],
@@ -238,6 +221,40 @@ class Formulation:
                 "theta",
             ],
         )
+
+    @functools.cached_property
+    def _qp_and_hessian(self) -> tuple[ca.Function | None, bool]:
+        if self._linear is None:
+            return None, False
+        cost, w, e, lo, up, pdict, names, pvec = self._linear
+        zero = ca.DM.zeros(w.shape)
+        e0 = ca.substitute(e, w, zero)
+        H = ca.hessian(cost, w)[0]
+        qp = ca.Function(
+            "walkopt_qp",
+            list(pdict.values()),
+            [
+                H,
+                ca.substitute(ca.gradient(cost, w), w, zero),
+                ca.jacobian(e, w),
+                lo - e0,
+                up - e0,
+            ],
+            names,
+            ["H", "g", "A", "lba", "uba"],
+        )
+        # (18) gives a constant H (24) that can be factorised once; (17) does not (20).
+        return qp, not ca.depends_on(H, pvec)
+
+    @property
+    def qp(self) -> ca.Function | None:
+        """Function(parameters...) -> (H, g, A, lba, uba); None when orientations are free."""
+        return self._qp_and_hessian[0]
+
+    @property
+    def constant_hessian(self) -> bool:
+        """Whether H is the same at every tick (linear problem only)."""
+        return self._qp_and_hessian[1]
 
     @property
     def parameter_names(self) -> list[str]:
