@@ -40,6 +40,22 @@ TEMPLATES = ("walkopt_lmpc.h", "walkopt_lmpc.c", "walkopt_loop.h", "walkopt_loop
              "Makefile", "CMakeLists.txt")  # fmt: skip
 
 
+def write_casadi_c(out: Path, name: str, functions: list[ca.Function]) -> Path:
+    """CasADi's C code of ``functions`` in ``out/name`` (and its header), with a pragma silencing
+    ``-Wunused-parameter`` (its work arguments) so that the directory builds with ``-Werror``."""
+    gen = ca.CodeGenerator(name, {"with_header": True, "casadi_int": "long long int"})
+    for fn in functions:
+        gen.add(fn)
+    gen.generate(str(out) + "/")
+    source = out / name
+    source.write_text(
+        "/* walkopt: CasADi's generated functions leave some work arguments unused. */\n"
+        '#if defined(__GNUC__)\n#pragma GCC diagnostic ignored "-Wunused-parameter"\n#endif\n'
+        + source.read_text()
+    )
+    return source
+
+
 def _array(name: str, values: np.ndarray, ctype: str = "double", rows: bool = False) -> str:
     """A C array: flat (row-major), or with ``rows`` a 2-D array with a brace per row."""
     values = np.asarray(values)
@@ -118,9 +134,6 @@ def generate(
         ))  # fmt: skip
     matrix = ca.Function("walkopt_qp_matrix", inputs, [A.T], list(shapes), ["At"])
     pattern = A.T.sparsity()
-    gen = ca.CodeGenerator(
-        "walkopt_qp_data.c", {"with_header": True, "casadi_int": "long long int"}
-    )
     # The tick's parameters from its layout: the Function the Python schedule evaluates.
     tick = tick_function(f.sole, params.robot.safety_margin, N, m)
     functions += [matrix, tick]
@@ -135,15 +148,7 @@ def generate(
         u = ca.SX.sym("u", f.n_variables)
         velocity = f.predict(u, *inputs)[2][0, :].T
         functions.append(ca.Function("walkopt_next_velocity", [u, *inputs], [velocity]))
-    for fn in functions:
-        gen.add(fn)
-    gen.generate(str(out) + "/")
-    source = out / "walkopt_qp_data.c"
-    source.write_text(
-        "/* walkopt: CasADi's generated functions leave some work arguments unused. */\n"
-        '#if defined(__GNUC__)\n#pragma GCC diagnostic ignored "-Wunused-parameter"\n#endif\n'
-        + source.read_text()
-    )
+    write_casadi_c(out, "walkopt_qp_data.c", functions)
 
     # Constant Hessian: factorise once.
     values = schedule.parameters(0, *schedule.initial_state())

@@ -27,7 +27,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from walkopt.codegen.generator import ROOT, generate
+from walkopt.codegen.generator import ROOT, generate, write_casadi_c
 from walkopt.config import Params, cache_dir
 from walkopt.exceptions import ConfigError
 from walkopt.formulation import Formulation
@@ -118,16 +118,7 @@ def generate_nonlinear(
         ca.Function("walkopt_nlp_theta_curvature", [w, p, y], [curvature], ["w", "p", "y"],
                     ["h"]),
     ]  # fmt: skip
-    gen = ca.CodeGenerator("walkopt_nlp.c", {"with_header": True, "casadi_int": "long long int"})
-    for fn in functions:
-        gen.add(fn)
-    gen.generate(str(out) + "/")
-    source = out / "walkopt_nlp.c"
-    source.write_text(
-        "/* walkopt: CasADi's generated functions leave some work arguments unused. */\n"
-        '#if defined(__GNUC__)\n#pragma GCC diagnostic ignored "-Wunused-parameter"\n#endif\n'
-        + source.read_text()
-    )
+    write_casadi_c(out, "walkopt_nlp.c", functions)
     pattern = jac.T.sparsity()  # column-compressed storage of ∂g/∂wᵀ: the rows of ∂g/∂w
     n_cop = f.rows["cop"].stop
     if f.rows["cop"].start != 0:

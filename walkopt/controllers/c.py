@@ -33,6 +33,21 @@ FALLBACKS = {
 }
 
 
+class TickInput(ctypes.Structure):
+    """walkopt_lmpc_input of walkopt_lmpc.h (the linear and the nonlinear C MPC's input)."""
+
+    _fields_ = [
+        ("sample", ctypes.c_int),
+        ("com_x", ctypes.c_double * 3),
+        ("com_y", ctypes.c_double * 3),
+        ("footsteps", ctypes.POINTER(ctypes.c_double)),
+        ("n_landed", ctypes.c_int),
+        ("swing", ctypes.c_double * 2),
+        ("reference", ctypes.POINTER(ctypes.c_double)),
+        ("n_reference", ctypes.c_int),
+    ]
+
+
 class CMPC(MPCBase):
     """The linear MPC (adaptive or fixed footsteps) solved by the generated C code."""
 
@@ -48,18 +63,6 @@ class CMPC(MPCBase):
         f = formulation
         nv, m = f.n_variables, f.m
 
-        class Input(ctypes.Structure):
-            _fields_ = [
-                ("sample", ctypes.c_int),
-                ("com_x", ctypes.c_double * 3),
-                ("com_y", ctypes.c_double * 3),
-                ("footsteps", ctypes.POINTER(ctypes.c_double)),
-                ("n_landed", ctypes.c_int),
-                ("swing", ctypes.c_double * 2),
-                ("reference", ctypes.POINTER(ctypes.c_double)),
-                ("n_reference", ctypes.c_int),
-            ]
-
         class Output(ctypes.Structure):
             _fields_ = [
                 ("jerk", ctypes.c_double * 2),
@@ -71,7 +74,7 @@ class CMPC(MPCBase):
                 ("touchdown", ctypes.c_int),
             ]
 
-        self._Input, self._Output = Input, Output
+        self._Input, self._Output = TickInput, Output
         self.lib.walkopt_lmpc_workspace_size.restype = ctypes.c_ulong
         self._ws = ctypes.create_string_buffer(self.lib.walkopt_lmpc_workspace_size())
         self._reference = np.ascontiguousarray(

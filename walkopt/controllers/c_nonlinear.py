@@ -19,7 +19,7 @@ import numpy as np
 from walkopt.codegen.nonlinear import build_nonlinear
 from walkopt.config import Params
 from walkopt.controllers.base import MPCBase
-from walkopt.controllers.c import FALLBACKS
+from walkopt.controllers.c import FALLBACKS, TickInput
 from walkopt.controllers.plan import Plan
 from walkopt.exceptions import ConfigError
 from walkopt.formulation import Formulation
@@ -31,21 +31,6 @@ from walkopt.solvers.status import status_text
 # walkopt_nmpc_settings.mode (WALKOPT_NMPC_* in walkopt_nmpc.h)
 MODES = {"rti": 0, "converged": 1}
 BAD_INPUT = 3  # WALKOPT_BAD_INPUT
-
-
-class TickInput(ctypes.Structure):
-    """walkopt_lmpc_input of walkopt_lmpc.h."""
-
-    _fields_ = [
-        ("sample", ctypes.c_int),
-        ("com_x", ctypes.c_double * 3),
-        ("com_y", ctypes.c_double * 3),
-        ("footsteps", ctypes.POINTER(ctypes.c_double)),
-        ("n_landed", ctypes.c_int),
-        ("swing", ctypes.c_double * 2),
-        ("reference", ctypes.POINTER(ctypes.c_double)),
-        ("n_reference", ctypes.c_int),
-    ]
 
 
 class Settings(ctypes.Structure):
