@@ -15,7 +15,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from walkopt.config import Params, load_params
-from walkopt.controllers.c_nonlinear import CNonlinearMPC, Settings, TickInput
+from walkopt.controllers.c import TickInput
+from walkopt.controllers.c_nonlinear import CNonlinearMPC, Settings
 from walkopt.formulation.constraints import constraint_set
 from walkopt.gait.schedule import FeetState
 from walkopt.model.dynamics import CoMState

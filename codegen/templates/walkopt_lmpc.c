@@ -30,6 +30,16 @@ static int finite_all(const double *x, size_t n) {
     return 1;
 }
 
+int walkopt_lmpc_input_ok(const walkopt_lmpc_input *in, int kn, int step) {
+    if (in == NULL || in->footsteps == NULL || in->reference == NULL) return 0;
+    if (in->sample < 0 || kn < 0 || kn >= WALKOPT_TICKS) return 0;
+    if (in->n_reference != WALKOPT_N_REFERENCE) return 0;
+    if (in->n_landed != (step >= 0 ? step : walkopt_known[kn] + 1)) return 0;
+    return finite_all(in->com_x, 3) && finite_all(in->com_y, 3) && finite_all(in->swing, 2) &&
+           finite_all(in->footsteps, 3 * (size_t)in->n_landed) &&
+           finite_all(in->reference, 3 * (size_t)in->n_reference);
+}
+
 /* 1 when the parameters A depends on equal those of the sample's phase table (its G is then
  * exactly A H^-1 A' for this tick's A, up to rounding). */
 static int phase_matches(const double *p, int phase) {
@@ -241,7 +251,7 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
     int status, i, kn, c, layout, shift, step, detect, touchdown, chosen, relax_until, relaxed;
     int n_next = 0;
     int iterations = 0, kind = WALKOPT_FALLBACK_NONE;
-    if (ws == NULL || in == NULL || out == NULL || in->footsteps == NULL || in->reference == NULL)
+    if (ws == NULL || in == NULL || out == NULL)
         return WALKOPT_BAD_INPUT;
     /* The timing as this tick finds it: the nominal one delayed by `shift` samples, and the
      * footstep `step` (re-timed after a push) landing at `touchdown`; once it has landed, its
@@ -256,13 +266,7 @@ int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
         step = -1;
     }
     kn = in->sample - shift; /* the nominal sample of this tick */
-    if (in->sample < 0 || kn < 0 || kn >= WALKOPT_TICKS) return WALKOPT_BAD_INPUT;
-    if (in->n_reference != WALKOPT_N_REFERENCE) return WALKOPT_BAD_INPUT;
-    if (in->n_landed != (step >= 0 ? step : walkopt_known[kn] + 1)) return WALKOPT_BAD_INPUT;
-    if (!finite_all(in->com_x, 3) || !finite_all(in->com_y, 3) || !finite_all(in->swing, 2) ||
-        !finite_all(in->footsteps, 3 * (size_t)in->n_landed) ||
-        !finite_all(in->reference, 3 * (size_t)in->n_reference))
-        return WALKOPT_BAD_INPUT;
+    if (!walkopt_lmpc_input_ok(in, kn, step)) return WALKOPT_BAD_INPUT;
     c = in->n_landed - 1;
 #if WALKOPT_DETECT_PUSH
     /* a push: the CoM velocity off the last plan's prediction; the footstep weight relaxed for

@@ -110,6 +110,13 @@ int walkopt_lmpc_init(walkopt_lmpc_workspace *ws);
 int walkopt_lmpc_step(walkopt_lmpc_workspace *ws, const walkopt_lmpc_input *in,
                       walkopt_lmpc_output *out);
 
+/* 1 when `in` is a valid tick at nominal sample kn (in->sample less the samples the timing is
+ * delayed by; kn = in->sample at the nominal timing): no null pointer, the sample in the walk,
+ * n_reference = WALKOPT_N_REFERENCE, the landed feet those of the gait at kn (or, with step >= 0,
+ * the footsteps before that re-timed one), every number finite. What walkopt_lmpc_step and
+ * walkopt_nmpc_step check before anything is written. */
+int walkopt_lmpc_input_ok(const walkopt_lmpc_input *in, int kn, int step);
+
 /* The tick's QP parameters p (WALKOPT_NP doubles, column-major, in the order of
  * walkopt_qp_data's inputs) at the nominal timing from a checked input (as walkopt_lmpc_step
  * checks it): what walkopt_lmpc_step feeds the QP data. */

@@ -313,15 +313,8 @@ int walkopt_nmpc_step(walkopt_nmpc_workspace *ws, const walkopt_lmpc_input *in,
     int i, warm_start, one_qp, iter = 0, qp_iterations = 0, status = WALKOPT_MAX_ITER;
     int kind = WALKOPT_FALLBACK_NONE;
     double mu = 0.0;
-    if (ws == NULL || in == NULL || out == NULL || in->footsteps == NULL || in->reference == NULL)
-        return WALKOPT_BAD_INPUT;
-    if (in->sample < 0 || in->sample >= WALKOPT_TICKS) return WALKOPT_BAD_INPUT;
-    if (in->n_reference != WALKOPT_N_REFERENCE) return WALKOPT_BAD_INPUT;
-    if (in->n_landed != walkopt_known[in->sample] + 1) return WALKOPT_BAD_INPUT;
-    if (!finite_all(in->com_x, 3) || !finite_all(in->com_y, 3) || !finite_all(in->swing, 2) ||
-        !finite_all(in->footsteps, 3 * (size_t)in->n_landed) ||
-        !finite_all(in->reference, 3 * (size_t)in->n_reference))
-        return WALKOPT_BAD_INPUT;
+    if (ws == NULL || out == NULL || !walkopt_lmpc_input_ok(in, in ? in->sample : -1, -1))
+        return WALKOPT_BAD_INPUT; /* the linear MPC's check, the nominal timing */
     walkopt_lmpc_parameters(in, ws->param);
     arg[0] = ws->param;
     res[0] = ws->lbg;

@@ -21,6 +21,7 @@ from walkopt.controllers.plan import Plan
 from walkopt.exceptions import ConfigError
 from walkopt.formulation import Formulation
 from walkopt.formulation.constraints import ConstraintSet
+from walkopt.gait.planner import ReferenceSteps
 from walkopt.gait.schedule import FeetState
 from walkopt.model.dynamics import CoMState
 from walkopt.solvers.status import status_text
@@ -46,6 +47,31 @@ class TickInput(ctypes.Structure):
         ("reference", ctypes.POINTER(ctypes.c_double)),
         ("n_reference", ctypes.c_int),
     ]
+
+
+def reference_rows(reference: ReferenceSteps) -> np.ndarray:
+    """(n_reference, 3) x, y [m] and yaw [rad] of the reference footsteps, padding included: the
+    C MPC's ``reference`` input."""
+    return np.ascontiguousarray(np.column_stack([reference.positions, reference.theta]))
+
+
+def tick_input(k: int, state: CoMState, feet: FeetState, reference: np.ndarray) -> TickInput:
+    """The C MPC's input at sample ``k`` (``reference`` from :func:`reference_rows`); the struct
+    keeps the arrays it points into alive."""
+    landed = np.ascontiguousarray(np.column_stack([feet.positions, feet.theta]), dtype=float)
+    dp = ctypes.POINTER(ctypes.c_double)
+    inp = TickInput(
+        k,
+        (ctypes.c_double * 3)(*state.x),
+        (ctypes.c_double * 3)(*state.y),
+        landed.ctypes.data_as(dp),
+        len(landed),
+        (ctypes.c_double * 2)(*feet.swing_position),
+        reference.ctypes.data_as(dp),
+        len(reference),
+    )
+    inp._arrays = (landed, reference)
+    return inp
 
 
 class CMPC(MPCBase):
@@ -77,9 +103,7 @@ class CMPC(MPCBase):
         self._Input, self._Output = TickInput, Output
         self.lib.walkopt_lmpc_workspace_size.restype = ctypes.c_ulong
         self._ws = ctypes.create_string_buffer(self.lib.walkopt_lmpc_workspace_size())
-        self._reference = np.ascontiguousarray(
-            np.column_stack([self.reference.positions, self.reference.theta])
-        )
+        self._reference = reference_rows(self.reference)
         self._nominal_schedule = self.schedule
         self.reset()
         self.last_iterations = 0
@@ -90,25 +114,9 @@ class CMPC(MPCBase):
         if hasattr(self, "_ws") and self.lib.walkopt_lmpc_init(self._ws) != 0:
             raise ConfigError("C workspace", "init", "walkopt_lmpc_init returning 0")
 
-    def _input(self, k: int, state: CoMState, feet: FeetState) -> ctypes.Structure:
-        landed = np.ascontiguousarray(np.column_stack([feet.positions, feet.theta]), dtype=float)
-        dp = ctypes.POINTER(ctypes.c_double)
-        inp = self._Input(
-            k,
-            (ctypes.c_double * 3)(*state.x),
-            (ctypes.c_double * 3)(*state.y),
-            landed.ctypes.data_as(dp),
-            len(landed),
-            (ctypes.c_double * 2)(*feet.swing_position),
-            self._reference.ctypes.data_as(dp),
-            len(self._reference),
-        )
-        inp._landed = landed  # keep the array alive as long as the struct points into it
-        return inp
-
     def step(self, k: int, state: CoMState, feet: FeetState) -> tuple[int, np.ndarray, int]:
         """Call ``walkopt_lmpc_step``: (status, solution u (n,), fallback flag)."""
-        inp, out = self._input(k, state, feet), self._Output()
+        inp, out = tick_input(k, state, feet, self._reference), self._Output()
         status = self.lib.walkopt_lmpc_step(self._ws, ctypes.byref(inp), ctypes.byref(out))
         self.last_iterations = out.iterations
         j = len(feet.positions)  # F_{c+1}
@@ -120,11 +128,12 @@ class CMPC(MPCBase):
 
     def parameter_vector(self, k: int, state: CoMState, feet: FeetState) -> np.ndarray:
         """The C's QP parameters of the tick (``walkopt_lmpc_parameters``), (n_p,): every input of
-        the QP Function stacked column-major. The tick is checked by the Python schedule first
-        (the C entry point expects a checked input)."""
-        self.schedule.slots(self.schedule.layout(k), feet)
-        p = np.zeros(self.formulation.pack(self.schedule.parameters(k, state, feet)).size)
-        inp = self._input(k, state, feet)
+        the QP Function stacked column-major, at the nominal timing. The tick is checked first
+        (``walkopt_lmpc_input_ok``: the C entry point expects a checked input)."""
+        inp = tick_input(k, state, feet, self._reference)
+        if not self.lib.walkopt_lmpc_input_ok(ctypes.byref(inp), k, -1):
+            raise ConfigError("tick", f"sample {k}", "a valid input (walkopt_lmpc_input_ok)")
+        p = np.zeros(self.formulation.nlp.p.numel())
         self.lib.walkopt_lmpc_parameters(
             ctypes.byref(inp), p.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
         )

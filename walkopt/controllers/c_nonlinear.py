@@ -19,7 +19,7 @@ import numpy as np
 from walkopt.codegen.nonlinear import build_nonlinear
 from walkopt.config import Params
 from walkopt.controllers.base import MPCBase
-from walkopt.controllers.c import FALLBACKS, TickInput
+from walkopt.controllers.c import FALLBACKS, reference_rows, tick_input
 from walkopt.controllers.plan import Plan
 from walkopt.exceptions import ConfigError
 from walkopt.formulation import Formulation
@@ -77,9 +77,7 @@ class CNonlinearMPC(MPCBase):
         self._settings = Settings(MODES[nl.c_mode], nl.max_iter, nl.tolerance)
         self.lib.walkopt_nmpc_workspace_size.restype = ctypes.c_ulong
         self._ws = ctypes.create_string_buffer(self.lib.walkopt_nmpc_workspace_size())
-        self._reference = np.ascontiguousarray(
-            np.column_stack([self.reference.positions, self.reference.theta])
-        )
+        self._reference = reference_rows(self.reference)
         self.reset()
         self.last_iterations = 0
 
@@ -92,19 +90,7 @@ class CNonlinearMPC(MPCBase):
 
     def step(self, k: int, state: CoMState, feet: FeetState) -> tuple[int, np.ndarray, int]:
         """Call ``walkopt_nmpc_step``: (status, solution w (n_variables,), fallback kind)."""
-        landed = np.ascontiguousarray(np.column_stack([feet.positions, feet.theta]), dtype=float)
-        dp = ctypes.POINTER(ctypes.c_double)
-        inp = TickInput(
-            k,
-            (ctypes.c_double * 3)(*state.x),
-            (ctypes.c_double * 3)(*state.y),
-            landed.ctypes.data_as(dp),
-            len(landed),
-            (ctypes.c_double * 2)(*feet.swing_position),
-            self._reference.ctypes.data_as(dp),
-            len(self._reference),
-        )
-        out = self._Output()
+        inp, out = tick_input(k, state, feet, self._reference), self._Output()
         status = self.lib.walkopt_nmpc_step(self._ws, ctypes.byref(inp), ctypes.byref(out))
         self.last_iterations = out.iterations
         return status, np.array(out.w), out.fallback

@@ -25,7 +25,7 @@ import shutil
 import numpy as np
 
 from walkopt.config import Params
-from walkopt.controllers.c import CMPC, FALLBACKS
+from walkopt.controllers.c import CMPC, FALLBACKS, reference_rows
 from walkopt.exceptions import ConfigError
 from walkopt.geometry.sole import Sole
 from walkopt.model.dynamics import LIPM
@@ -93,8 +93,7 @@ class FastLoop:
         V = len(self.mpc.formulation.sole.offsets)
         self._structs(nf, V)
         com, feet = self.mpc.initial_state()
-        ref = self.mpc.reference  # (n_ref, 3) rows (x, y, yaw), kept alive for the C pointer
-        self._reference = np.ascontiguousarray(np.column_stack([ref.positions, ref.theta]))
+        self._reference = reference_rows(self.mpc.reference)  # kept alive for the C pointer
         sole = Sole.from_robot(params.robot).vertices
         self._sole = np.ascontiguousarray(sole, dtype=float)
         if self._sole.shape != (V, 2):
